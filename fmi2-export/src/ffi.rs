@@ -109,6 +109,7 @@ pub fn get_version() -> *const c_char {
     c"2.0".as_ptr()
 }
 
+#[inline]
 fn status_of(result: crate::Result) -> fmi2Status {
     match result {
         Ok(Success::Ok) => FMI2_OK,
@@ -136,6 +137,7 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 }
 
 /// Maps a call's result to its status, logging the failure.
+#[inline]
 fn finish<M: Fmi2Model>(instance: &Instance<M>, result: crate::Result) -> fmi2Status {
     if let Err(failure) = &result {
         instance.log_failure(failure);
@@ -183,6 +185,7 @@ unsafe fn call<M: Fmi2Model>(
 ///
 /// # Safety
 /// If non-NULL, `ptr` must point to `n` valid elements.
+#[inline(always)]
 unsafe fn in_slice<'a, T>(
     ptr: *const T,
     n: usize,
@@ -192,20 +195,27 @@ unsafe fn in_slice<'a, T>(
     if n == 0 {
         Ok(&[])
     } else if ptr.is_null() {
-        Err(Failure::error(format!(
-            "{}: {what} is NULL but its length is {n}",
-            function.name()
-        )))
+        Err(null_array(function, what, n))
     } else {
         // SAFETY: non-NULL and, per the FMI contract, n elements long.
         Ok(unsafe { std::slice::from_raw_parts(ptr, n) })
     }
 }
 
+#[cold]
+#[inline(never)]
+fn null_array(function: Function, what: &str, n: usize) -> Failure {
+    Failure::error(format!(
+        "{}: {what} is NULL but its length is {n}",
+        function.name()
+    ))
+}
+
 /// Like [`in_slice`], for an output array.
 ///
 /// # Safety
 /// If non-NULL, `ptr` must point to `n` writable elements.
+#[inline(always)]
 unsafe fn out_slice<'a, T>(
     ptr: *mut T,
     n: usize,
@@ -215,10 +225,7 @@ unsafe fn out_slice<'a, T>(
     if n == 0 {
         Ok(&mut [])
     } else if ptr.is_null() {
-        Err(Failure::error(format!(
-            "{}: {what} is NULL but its length is {n}",
-            function.name()
-        )))
+        Err(null_array(function, what, n))
     } else {
         // SAFETY: non-NULL and, per the FMI contract, n writable elements.
         Ok(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
@@ -939,7 +946,7 @@ pub unsafe fn deserialize_fmu_state<M: Fmi2Model>(
                 return Err(Failure::error("fmi2DeSerializeFMUstate: FMUstate is NULL"));
             }
             let data = in_slice(bytes as *const u8, size, function, "serializedState")?;
-            crate::snapshot::Snapshot::from_bytes(data, &crate::model_guid::<M>())
+            crate::snapshot::Snapshot::from_bytes(data, crate::model_guid::<M>())
                 .map_err(|e| Failure::error(format!("fmi2DeSerializeFMUstate: {e}")))?;
             if (*state).is_null() {
                 *state = new_state_handle(data.to_vec());

@@ -100,6 +100,7 @@ impl<M: Fmi2Model> Instance<M> {
     }
 
     /// The logger.
+    #[inline]
     pub fn logger(&self) -> &Logger {
         &self.logger
     }
@@ -110,6 +111,7 @@ impl<M: Fmi2Model> Instance<M> {
     }
 
     /// Checks that `function` may be called in the current state.
+    #[inline(always)]
     pub fn check_state(&self, function: Function) -> Result<()> {
         if function.allowed_in().contains(self.state) {
             Ok(())
@@ -195,6 +197,7 @@ impl<M: Fmi2Model> Instance<M> {
         Ok(Success::Ok)
     }
 
+    #[inline]
     fn variable(
         &self,
         vr: u32,
@@ -226,6 +229,7 @@ impl<M: Fmi2Model> Instance<M> {
     }
 
     /// Whether the variable may be set in the current state.
+    #[inline]
     fn check_settable(&self, vr: u32, var: &ScalarVariable<M>, function: Function) -> Result<()> {
         let refuse = |why: &str| {
             Err(Failure::error(format!(
@@ -258,23 +262,68 @@ impl<M: Fmi2Model> Instance<M> {
         }
     }
 
+    /// Whether `var` may be set in the current state: the quick test that
+    /// [`check_settable`](Self::check_settable) explains when it fails.
+    #[inline(always)]
+    fn settable_now(&self, var: &ScalarVariable<M>) -> bool {
+        if !var.kind.is_settable() || var.variability == Variability::Constant {
+            return false;
+        }
+        matches!(
+            self.state,
+            ModelState::Instantiated | ModelState::InitializationMode
+        ) || var.causality == Causality::Input
+            || (var.causality == Causality::Parameter && var.variability == Variability::Tunable)
+    }
+
+    /// Why `vr` cannot be set now, off the fast path.
+    #[cold]
+    #[inline(never)]
+    fn set_failure(&self, vr: u32, expected: VarType, function: Function) -> Failure {
+        match self
+            .variable(vr, expected, function)
+            .and_then(|var| self.check_settable(vr, var, function))
+        {
+            Err(failure) => failure,
+            Ok(()) => Failure::error(format!(
+                "{}: value reference {vr} cannot be set",
+                function.name()
+            )),
+        }
+    }
+
     /// `fmi2GetReal`. A non-finite value is an error, never returned with `fmi2OK`.
     pub fn get_real(&self, vrs: &[u32], values: &mut [f64]) -> Result {
-        for (i, &vr) in vrs.iter().enumerate() {
-            let var = self.variable(vr, VarType::Real, Function::GetReal)?;
-            let Kind::Real(real) = &var.kind else {
-                unreachable!()
+        let variables = M::variables();
+        for (out, &vr) in values.iter_mut().zip(vrs) {
+            let Some(ScalarVariable {
+                kind: Kind::Real(real),
+                ..
+            }) = variables.get(vr as usize)
+            else {
+                return Err(self.lookup_failure(vr, VarType::Real, Function::GetReal));
             };
             let v = (real.get)(&self.model);
             if !v.is_finite() {
-                return Err(Failure::error(format!(
-                    "fmi2GetReal: {} (value reference {vr}) is not finite ({v})",
-                    var.name
-                )));
+                return Err(non_finite_output(vr, variables[vr as usize].name, v));
             }
-            values[i] = v;
+            *out = v;
         }
         Ok(Success::Ok)
+    }
+
+    /// Why [`variable`](Self::variable) refuses `vr`, off the fast paths.
+    #[cold]
+    #[inline(never)]
+    fn lookup_failure(&self, vr: u32, expected: VarType, function: Function) -> Failure {
+        match self.variable(vr, expected, function) {
+            Err(failure) => failure,
+            Ok(var) => Failure::error(format!(
+                "{}: value reference {vr} ({}) cannot be read",
+                function.name(),
+                var.name
+            )),
+        }
     }
 
     /// `fmi2GetInteger`.
@@ -320,79 +369,100 @@ impl<M: Fmi2Model> Instance<M> {
         }
     }
 
-    /// `fmi2SetReal`. All values are checked before any is applied.
-    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result {
-        let mut setters = Vec::with_capacity(vrs.len());
+    /// Sets `values` on `vrs` for `function`: every value is checked first (the
+    /// variable exists, has type `ty`, may be set now, and passes `check`), and only
+    /// when all pass are they applied, in order. Nothing is allocated: this runs at
+    /// every communication point.
+    fn set_all<T: Copy>(
+        &mut self,
+        function: Function,
+        ty: VarType,
+        vrs: &[u32],
+        values: &[T],
+        check: impl Fn(&ScalarVariable<M>, u32, T) -> Result<()>,
+        setter: impl Fn(&ScalarVariable<M>) -> Option<fn(&mut M, T)>,
+    ) -> Result {
+        let variables = M::variables();
         for (&vr, &v) in vrs.iter().zip(values) {
-            let var = self.variable(vr, VarType::Real, Function::SetReal)?;
-            self.check_settable(vr, var, Function::SetReal)?;
-            let Kind::Real(real) = &var.kind else {
-                unreachable!()
-            };
-            if !v.is_finite() {
-                return Err(Failure::error(format!(
-                    "fmi2SetReal: {} (value reference {vr}) must be finite, got {v}",
-                    var.name
-                )));
+            match variables.get(vr as usize) {
+                Some(var) if var.kind.var_type() == ty && self.settable_now(var) => {
+                    check(var, vr, v)?
+                }
+                _ => return Err(self.set_failure(vr, ty, function)),
             }
-            check_range(
-                Function::SetReal,
-                var.name,
-                vr,
-                v,
-                real.min,
-                real.max,
-                format_real,
-            )?;
-            setters.push((real.set.expect("checked settable"), v));
         }
-        for (set, v) in setters {
-            set(&mut self.model, v);
+        for (&vr, &v) in vrs.iter().zip(values) {
+            // Checked above: the reference exists and the variable has a setter.
+            if let Some(set) = setter(&variables[vr as usize]) {
+                set(&mut self.model, v);
+            }
         }
         Ok(Success::Ok)
+    }
+
+    /// `fmi2SetReal`. All values are checked before any is applied.
+    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result {
+        let function = Function::SetReal;
+        self.set_all(
+            function,
+            VarType::Real,
+            vrs,
+            values,
+            |var, vr, v| {
+                let Kind::Real(real) = &var.kind else {
+                    unreachable!("the type was checked")
+                };
+                if !v.is_finite() {
+                    return Err(Failure::error(format!(
+                        "fmi2SetReal: {} (value reference {vr}) must be finite, got {v}",
+                        var.name
+                    )));
+                }
+                check_range(function, var.name, vr, v, real.min, real.max, format_real)
+            },
+            |var| match &var.kind {
+                Kind::Real(real) => real.set,
+                _ => None,
+            },
+        )
     }
 
     /// `fmi2SetInteger`. All values are checked before any is applied.
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result {
-        let mut setters = Vec::with_capacity(vrs.len());
-        for (&vr, &v) in vrs.iter().zip(values) {
-            let var = self.variable(vr, VarType::Integer, Function::SetInteger)?;
-            self.check_settable(vr, var, Function::SetInteger)?;
-            let Kind::Integer(int) = &var.kind else {
-                unreachable!()
-            };
-            check_range(
-                Function::SetInteger,
-                var.name,
-                vr,
-                v,
-                int.min,
-                int.max,
-                |x| x.to_string(),
-            )?;
-            setters.push((int.set.expect("checked settable"), v));
-        }
-        for (set, v) in setters {
-            set(&mut self.model, v);
-        }
-        Ok(Success::Ok)
+        let function = Function::SetInteger;
+        self.set_all(
+            function,
+            VarType::Integer,
+            vrs,
+            values,
+            |var, vr, v| {
+                let Kind::Integer(int) = &var.kind else {
+                    unreachable!("the type was checked")
+                };
+                check_range(function, var.name, vr, v, int.min, int.max, |x| {
+                    x.to_string()
+                })
+            },
+            |var| match &var.kind {
+                Kind::Integer(int) => int.set,
+                _ => None,
+            },
+        )
     }
 
     /// `fmi2SetBoolean`. All values are checked before any is applied.
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result {
-        let mut setters = Vec::with_capacity(vrs.len());
-        for (&vr, &v) in vrs.iter().zip(values) {
-            let var = self.variable(vr, VarType::Boolean, Function::SetBoolean)?;
-            self.check_settable(vr, var, Function::SetBoolean)?;
-            let Kind::Boolean(b) = &var.kind else {
-                unreachable!()
-            };
-            setters.push((b.set.expect("checked settable"), v));
-        }
-        for (set, v) in setters {
-            set(&mut self.model, v);
-        }
-        Ok(Success::Ok)
+        self.set_all(
+            Function::SetBoolean,
+            VarType::Boolean,
+            vrs,
+            values,
+            |_, _, _| Ok(()),
+            |var| match &var.kind {
+                Kind::Boolean(b) => b.set,
+                _ => None,
+            },
+        )
     }
 
     /// `fmi2DoStep`.
@@ -503,7 +573,7 @@ impl<M: Fmi2Model> Instance<M> {
             })
             .collect();
         Snapshot {
-            guid: crate::model_guid::<M>(),
+            guid: crate::model_guid::<M>().to_string(),
             model_identifier: M::info().model_identifier.to_string(),
             state: self.state,
             time: self.time,
@@ -520,7 +590,7 @@ impl<M: Fmi2Model> Instance<M> {
     /// bytes are checked completely before anything changes.
     pub fn restore_state(&mut self, bytes: &[u8], function: Function) -> Result {
         let fail = |why: String| Failure::error(format!("{}: {why}", function.name()));
-        let snapshot = Snapshot::from_bytes(bytes, &crate::model_guid::<M>()).map_err(fail)?;
+        let snapshot = Snapshot::from_bytes(bytes, crate::model_guid::<M>()).map_err(fail)?;
         let settable: Vec<(u32, &ScalarVariable<M>)> = M::variables()
             .iter()
             .enumerate()
@@ -755,6 +825,15 @@ fn article(word: &str) -> &'static str {
     }
 }
 
+#[cold]
+#[inline(never)]
+fn non_finite_output(vr: u32, name: &str, v: f64) -> Failure {
+    Failure::error(format!(
+        "fmi2GetReal: {name} (value reference {vr}) is not finite ({v})"
+    ))
+}
+
+#[inline(always)]
 fn check_range<T: PartialOrd + Copy>(
     function: Function,
     name: &str,
@@ -767,24 +846,44 @@ fn check_range<T: PartialOrd + Copy>(
     if let Some(min) = min
         && v < min
     {
-        return Err(Failure::error(format!(
-            "{}: cannot set {name} (value reference {vr}) to {}: below its minimum {}",
-            function.name(),
+        return Err(range_failure(
+            function,
+            name,
+            vr,
             show(v),
-            show(min)
-        )));
+            "below its minimum",
+            show(min),
+        ));
     }
     if let Some(max) = max
         && v > max
     {
-        return Err(Failure::error(format!(
-            "{}: cannot set {name} (value reference {vr}) to {}: above its maximum {}",
-            function.name(),
+        return Err(range_failure(
+            function,
+            name,
+            vr,
             show(v),
-            show(max)
-        )));
+            "above its maximum",
+            show(max),
+        ));
     }
     Ok(())
+}
+
+#[cold]
+#[inline(never)]
+fn range_failure(
+    function: Function,
+    name: &str,
+    vr: u32,
+    value: String,
+    why: &str,
+    bound: String,
+) -> Failure {
+    Failure::error(format!(
+        "{}: cannot set {name} (value reference {vr}) to {value}: {why} {bound}",
+        function.name()
+    ))
 }
 
 /// A model with every start value of its table applied.

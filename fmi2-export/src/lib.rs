@@ -230,8 +230,23 @@ pub trait Fmi2Model: Sized + 'static {
 
 /// The GUID of a model, computed from its table: the value compiled into the binary and
 /// written into `modelDescription.xml`.
-pub fn model_guid<M: Fmi2Model>() -> String {
-    model_description::guid(M::info(), M::variables())
+///
+/// Hashing the table takes longer than the rest of `fmi2Instantiate`, and an importer
+/// that instantiates once per run (a parameter sweep) pays it every time, so each
+/// model's GUID is computed once per process and kept.
+pub fn model_guid<M: Fmi2Model>() -> &'static str {
+    use std::any::TypeId;
+    use std::collections::HashMap;
+    use std::sync::{Mutex, OnceLock};
+    static GUIDS: OnceLock<Mutex<HashMap<TypeId, &'static str>>> = OnceLock::new();
+    let guids = GUIDS.get_or_init(Default::default);
+    // A panic while the lock is held cannot leave the map half-written: entries are
+    // inserted whole.
+    let mut guids = guids.lock().unwrap_or_else(|e| e.into_inner());
+    guids.entry(TypeId::of::<M>()).or_insert_with(|| {
+        // One string per model type, alive as long as the library is loaded.
+        Box::leak(model_description::guid(M::info(), M::variables()).into_boxed_str())
+    })
 }
 
 /// `modelDescription.xml` of a model.

@@ -129,6 +129,7 @@ impl Logger {
     }
 
     /// Whether messages of `category` reach the callback.
+    #[inline]
     pub fn is_enabled(&self, category: Category) -> bool {
         self.sink.is_some() && self.enabled & category.bit() != 0
     }
@@ -176,6 +177,7 @@ impl Logger {
     }
 
     /// Logs a call with its arguments, formatting them only when `logCalls` is on.
+    #[inline]
     pub fn log_call(&self, describe: impl FnOnce() -> String) {
         if self.is_enabled(Category::Calls) {
             self.log(Category::Calls, &describe());

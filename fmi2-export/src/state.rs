@@ -55,6 +55,7 @@ impl StateSet {
     }
 
     /// Whether `state` is in the set.
+    #[inline]
     pub fn contains(self, state: ModelState) -> bool {
         self.0 & state as u16 != 0
     }
@@ -188,6 +189,7 @@ impl Function {
     }
 
     /// The states in which the standard allows the call.
+    #[inline]
     pub fn allowed_in(self) -> StateSet {
         use Function::*;
         match self {

@@ -370,17 +370,21 @@ pub fn format_percent(fraction: f64) -> String {
 /// nonlinear law of the built-in scenario. Returns the final state.
 pub fn direct_closed_loop(grid: TimeGrid, mut record: impl FnMut(&State, f64)) -> Result<State> {
     let h = to_seconds(grid.step_ns);
+    // The FMUs learn their parameters at run time (fmi2SetReal before
+    // initialization), so the direct loop must not let the compiler fold Table 1
+    // and the gains into the equations as constants: that would time a model no
+    // FMU could be, and count the difference as FMI overhead.
     let mut plant = CartPendulum::new(
-        PlantParams::TABLE_1,
+        std::hint::black_box(PlantParams::TABLE_1),
         State {
             theta: DEFAULT_THETA0,
             ..State::default()
         },
     );
-    let mut controller = SampledController::new(ControllerConfig {
+    let mut controller = SampledController::new(std::hint::black_box(ControllerConfig {
         law: Law::Nonlinear,
         ..ControllerConfig::default()
-    });
+    }));
     for k in 0..=grid.steps {
         let x = plant.state();
         let u = controller.applied_output(x.theta, x.z);

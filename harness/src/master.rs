@@ -98,6 +98,57 @@ struct Exchange {
     to_slot: usize,
 }
 
+/// Connections that follow each other in dependency order, between the same two
+/// instances and of type Real: one `fmi2GetReal` reads them all and one `fmi2SetReal`
+/// writes them all (`plant.theta` and `plant.z` into the controller, for our pair).
+/// Merging them cannot change a value: setting an input of one instance does not
+/// change the outputs of another. Any other type is exchanged one connection at a
+/// time.
+#[derive(Debug, Clone)]
+struct ExchangeGroup {
+    connections: Vec<Exchange>,
+    from_vrs: Vec<u32>,
+    to_vrs: Vec<u32>,
+    /// The values of one exchange (Real groups).
+    buffer: Vec<f64>,
+}
+
+impl ExchangeGroup {
+    fn batched(&self) -> bool {
+        self.connections[0].var_type == VarType::Real
+    }
+
+    /// Splits `exchanges`, in order, into groups.
+    fn group(exchanges: &[Exchange]) -> Vec<ExchangeGroup> {
+        let mut groups: Vec<ExchangeGroup> = Vec::new();
+        for &e in exchanges {
+            let joins = groups.last().is_some_and(|g| {
+                let first = g.connections[0];
+                g.batched()
+                    && e.var_type == VarType::Real
+                    && e.from == first.from
+                    && e.to == first.to
+                    && e.from != e.to
+            });
+            if !joins {
+                groups.push(ExchangeGroup {
+                    connections: Vec::new(),
+                    from_vrs: Vec::new(),
+                    to_vrs: Vec::new(),
+                    buffer: Vec::new(),
+                });
+            }
+            if let Some(g) = groups.last_mut() {
+                g.connections.push(e);
+                g.from_vrs.push(e.from_vr);
+                g.to_vrs.push(e.to_vr);
+                g.buffer.push(0.0);
+            }
+        }
+        groups
+    }
+}
+
 /// A loaded, initialized co-simulation, ready to run.
 ///
 /// ```no_run
@@ -118,7 +169,7 @@ pub struct Simulation {
     /// they are freed first).
     instances: Vec<Instance>,
     slaves: Vec<Slave>,
-    exchanges: Vec<Exchange>,
+    exchanges: Vec<ExchangeGroup>,
     values: Vec<Vec<Value>>,
     /// `values` before the first point, for [`reset`](Self::reset).
     initial_values: Vec<Vec<Value>>,
@@ -317,7 +368,7 @@ impl Simulation {
             });
         }
 
-        let exchanges = checked
+        let exchanges: Vec<Exchange> = checked
             .connections
             .iter()
             .map(|c| {
@@ -334,6 +385,7 @@ impl Simulation {
                 }
             })
             .collect();
+        let exchanges = ExchangeGroup::group(&exchanges);
 
         Ok(Simulation {
             grid,
@@ -521,6 +573,9 @@ impl Simulation {
 
     /// Passes the instances' log messages to the observers, stamped `time_ns`.
     fn forward_logs(&mut self, observers: &mut [&mut dyn Observer], time_ns: u64) -> Result<()> {
+        if !self.instances.iter().any(Instance::has_log) {
+            return Ok(());
+        }
         for (instance, setup) in self.instances.iter().zip(&self.setup.instances) {
             self.logs.clear();
             instance.drain_log(&mut self.logs);
@@ -566,52 +621,37 @@ impl Simulation {
     /// Step 1 at `t_k`: every connection, in dependency order.
     fn exchange(&mut self) -> Result<()> {
         let time_ns = self.time_ns();
-        for e in &self.exchanges {
-            let value = {
-                let source = &mut self.instances[e.from];
-                let vr = [e.from_vr];
-                match e.var_type {
-                    VarType::Real => {
-                        let mut v = [0.0];
-                        source.get_real(&vr, &mut v)?;
-                        if !v[0].is_finite() {
-                            return Err(Error::NonFinite {
-                                instance: source.name().to_string(),
-                                variable: self.slaves[e.from].names[e.from_slot].clone(),
-                                value: v[0],
-                                time_ns,
-                            });
-                        }
-                        Value::Real(v[0])
-                    }
-                    VarType::Integer | VarType::Enumeration => {
-                        let mut v = [0];
-                        source.get_integer(&vr, &mut v)?;
-                        Value::Integer(v[0])
-                    }
-                    VarType::Boolean => {
-                        let mut v = [false];
-                        source.get_boolean(&vr, &mut v)?;
-                        Value::Boolean(v[0])
-                    }
-                    VarType::String => {
-                        let mut v = [String::new()];
-                        source.get_string(&vr, &mut v)?;
-                        let [s] = v;
-                        Value::String(s)
-                    }
+        for g in &mut self.exchanges {
+            if !g.batched() {
+                for e in &g.connections {
+                    exchange_one(
+                        &mut self.instances,
+                        &self.slaves,
+                        &mut self.values,
+                        e,
+                        time_ns,
+                    )?;
                 }
-            };
-            let target = &mut self.instances[e.to];
-            let vr = [e.to_vr];
-            match &value {
-                Value::Real(v) => target.set_real(&vr, &[*v])?,
-                Value::Integer(v) => target.set_integer(&vr, &[*v])?,
-                Value::Boolean(v) => target.set_boolean(&vr, &[*v])?,
-                Value::String(v) => target.set_string(&vr, std::slice::from_ref(v))?,
+                continue;
             }
-            self.values[e.from][e.from_slot] = value.clone();
-            self.values[e.to][e.to_slot] = value;
+            let (from, to) = (g.connections[0].from, g.connections[0].to);
+            let source = &mut self.instances[from];
+            source.get_real(&g.from_vrs, &mut g.buffer)?;
+            for (e, &v) in g.connections.iter().zip(&g.buffer) {
+                if !v.is_finite() {
+                    return Err(Error::NonFinite {
+                        instance: source.name().to_string(),
+                        variable: self.slaves[from].names[e.from_slot].clone(),
+                        value: v,
+                        time_ns,
+                    });
+                }
+            }
+            self.instances[to].set_real(&g.to_vrs, &g.buffer)?;
+            for (e, &v) in g.connections.iter().zip(&g.buffer) {
+                self.values[from][e.from_slot] = Value::Real(v);
+                self.values[to][e.to_slot] = Value::Real(v);
+            }
         }
         Ok(())
     }
@@ -827,4 +867,60 @@ impl Simulation {
             None => Ok(end),
         }
     }
+}
+
+/// One connection of a type that is not batched: get, check, set, record.
+fn exchange_one(
+    instances: &mut [Instance],
+    slaves: &[Slave],
+    values: &mut [Vec<Value>],
+    e: &Exchange,
+    time_ns: u64,
+) -> Result<()> {
+    let value = {
+        let source = &mut instances[e.from];
+        let vr = [e.from_vr];
+        match e.var_type {
+            VarType::Real => {
+                let mut v = [0.0];
+                source.get_real(&vr, &mut v)?;
+                if !v[0].is_finite() {
+                    return Err(Error::NonFinite {
+                        instance: source.name().to_string(),
+                        variable: slaves[e.from].names[e.from_slot].clone(),
+                        value: v[0],
+                        time_ns,
+                    });
+                }
+                Value::Real(v[0])
+            }
+            VarType::Integer | VarType::Enumeration => {
+                let mut v = [0];
+                source.get_integer(&vr, &mut v)?;
+                Value::Integer(v[0])
+            }
+            VarType::Boolean => {
+                let mut v = [false];
+                source.get_boolean(&vr, &mut v)?;
+                Value::Boolean(v[0])
+            }
+            VarType::String => {
+                let mut v = [String::new()];
+                source.get_string(&vr, &mut v)?;
+                let [s] = v;
+                Value::String(s)
+            }
+        }
+    };
+    let target = &mut instances[e.to];
+    let vr = [e.to_vr];
+    match &value {
+        Value::Real(v) => target.set_real(&vr, &[*v])?,
+        Value::Integer(v) => target.set_integer(&vr, &[*v])?,
+        Value::Boolean(v) => target.set_boolean(&vr, &[*v])?,
+        Value::String(v) => target.set_string(&vr, std::slice::from_ref(v))?,
+    }
+    values[e.from][e.from_slot] = value.clone();
+    values[e.to][e.to_slot] = value;
+    Ok(())
 }

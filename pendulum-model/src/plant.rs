@@ -55,6 +55,7 @@ pub enum CartCoupling {
 ///
 /// Pendulum, eq (7): `(J + m l^2) theta_dd + c theta_dot - m g l sin(theta) + m l cos(theta) z_dd = 0`.
 /// Cart, coupled eq (5): `(M + m) z_dd = G u - F z_dot + m l sin(theta) theta_dot^2 - m l cos(theta) theta_dd`.
+#[inline]
 pub fn accelerations(x: &State, u: f64, p: &PlantParams, coupling: CartCoupling) -> (f64, f64) {
     let (sin, cos) = x.theta.sin_cos();
     let ml = p.pendulum_mass * p.com_distance;
@@ -81,6 +82,7 @@ pub fn accelerations(x: &State, u: f64, p: &PlantParams, coupling: CartCoupling)
 }
 
 /// The time derivative of the state, `dx/dt = f(x, u)`.
+#[inline]
 pub fn derivatives(x: &State, u: f64, p: &PlantParams, coupling: CartCoupling) -> State {
     let (theta_dd, z_dd) = accelerations(x, u, p, coupling);
     State {
@@ -236,6 +238,7 @@ mod dopri5 {
 ///
 /// `k1` is `f(x)`; the function returns the new state and `f` of it, which is the next
 /// step's `k1` (first same as last).
+#[inline]
 pub fn dopri5_step(
     x: &State,
     k1: &State,

@@ -26,7 +26,7 @@ use std::ffi::{CStr, CString, c_char, c_int, c_uint, c_void};
 use std::mem::ManuallyDrop;
 use std::path::Path;
 use std::ptr::NonNull;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
 use super::{LogMessage, Status};
@@ -42,6 +42,8 @@ type FmuState = *mut c_void;
 
 const FMI2_TRUE: Fmi2Boolean = 1;
 const FMI2_FALSE: Fmi2Boolean = 0;
+/// `fmi2OK`.
+const FMI2_OK: Fmi2Status = 0;
 /// `fmi2ModelExchange` of `fmi2Type`.
 const FMI2_MODEL_EXCHANGE: c_int = 0;
 /// `fmi2CoSimulation` of `fmi2Type`.
@@ -301,46 +303,53 @@ unsafe fn string_from(pointer: *const c_char) -> String {
 }
 
 /// Where the logger callback puts messages; boxed and owned by its [`Instance`].
+///
+/// The master asks after every FMI call whether the call logged anything, and drains
+/// the sink at every communication point; both are atomic reads while nothing is
+/// logged, so that a quiet FMU costs no lock per call.
 #[derive(Default)]
 struct LogSink {
-    inner: Mutex<SinkInner>,
-}
-
-#[derive(Default)]
-struct SinkInner {
-    pending: Vec<LogMessage>,
+    pending: Mutex<Vec<LogMessage>>,
     /// Messages received since the instance was created (to tell whether the last
-    /// call logged anything).
-    received: u64,
+    /// call logged anything). Written under the `pending` lock.
+    received: AtomicU64,
+    /// Whether `pending` may hold messages. Written under the `pending` lock.
+    unread: AtomicBool,
 }
 
 impl LogSink {
-    fn push(&self, message: LogMessage) {
-        let mut inner = self.inner.lock().unwrap_or_else(|e| e.into_inner());
-        inner.received += 1;
-        inner.pending.push(message);
+    fn lock(&self) -> std::sync::MutexGuard<'_, Vec<LogMessage>> {
+        self.pending.lock().unwrap_or_else(|e| e.into_inner())
     }
 
+    fn push(&self, message: LogMessage) {
+        let mut pending = self.lock();
+        pending.push(message);
+        self.unread.store(true, Ordering::Release);
+        self.received.fetch_add(1, Ordering::AcqRel);
+    }
+
+    #[inline]
     fn received(&self) -> u64 {
-        self.inner
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .received
+        self.received.load(Ordering::Acquire)
     }
 
     /// The text of the most recent message received after `since` messages.
     fn last_since(&self, since: u64) -> Option<String> {
-        let inner = self.inner.lock().unwrap_or_else(|e| e.into_inner());
-        if inner.received > since {
-            inner.pending.last().map(|m| m.message.clone())
-        } else {
-            None
+        if self.received() <= since {
+            return None;
         }
+        self.lock().last().map(|m| m.message.clone())
     }
 
+    #[inline]
     fn drain_into(&self, out: &mut Vec<LogMessage>) {
-        let mut inner = self.inner.lock().unwrap_or_else(|e| e.into_inner());
-        out.append(&mut inner.pending);
+        if !self.unread.load(Ordering::Acquire) {
+            return;
+        }
+        let mut pending = self.lock();
+        out.append(&mut pending);
+        self.unread.store(false, Ordering::Release);
     }
 }
 
@@ -527,6 +536,12 @@ impl Instance {
         &self.name
     }
 
+    /// Whether messages are waiting for [`drain_log`](Self::drain_log).
+    #[inline]
+    pub fn has_log(&self) -> bool {
+        self.sink.unread.load(Ordering::Acquire)
+    }
+
     /// Moves the log messages received so far into `out`.
     pub fn drain_log(&self, out: &mut Vec<LogMessage>) {
         self.sink.drain_into(out);
@@ -537,6 +552,7 @@ impl Instance {
     }
 
     /// Refuses every call after `fmi2Fatal` of this library.
+    #[inline]
     fn guard(&self, call: &'static str) -> Result<(), Error> {
         if self.library.is_fatal() {
             Err(Error::Fmi {
@@ -556,7 +572,24 @@ impl Instance {
     /// `fmi2OK` is `Ok`. `fmi2Warning` is `Ok` too, and leaves a warning in the log
     /// (the FMU's own, or a note naming the call if it logged nothing). Everything else
     /// is an [`Error::Fmi`] carrying the FMU's last message from this call.
+    #[inline]
     fn check(
+        &mut self,
+        call: &'static str,
+        raw: Fmi2Status,
+        logged_before: u64,
+    ) -> Result<(), Error> {
+        if raw == FMI2_OK {
+            Ok(())
+        } else {
+            self.check_not_ok(call, raw, logged_before)
+        }
+    }
+
+    /// [`check`](Self::check) for every status but `fmi2OK`.
+    #[cold]
+    #[inline(never)]
+    fn check_not_ok(
         &mut self,
         call: &'static str,
         raw: Fmi2Status,
@@ -600,6 +633,7 @@ impl Instance {
     }
 
     /// Runs one FMI call and checks its status.
+    #[inline]
     fn call(
         &mut self,
         call: &'static str,
