@@ -2,42 +2,9 @@
 
 mod common;
 
-use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Command;
 
 use common::*;
-
-fn cosim(args: &[&str]) -> Output {
-    // The built-in scenario resolves `target/fmu/...` against the current directory.
-    plant();
-    controller();
-    Command::new(env!("CARGO_BIN_EXE_cosim"))
-        .args(args)
-        .current_dir(workspace_root())
-        .output()
-        .expect("cosim runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-/// A failed run: exit 1 and exactly one line on stderr, which is returned.
-fn one_line_error(o: &Output) -> String {
-    assert_eq!(o.status.code(), Some(1), "stderr: {}", stderr(o));
-    let err = stderr(o);
-    assert_eq!(err.lines().count(), 1, "one line: {err}");
-    assert!(err.starts_with("error: "), "{err}");
-    err
-}
-
-fn arg(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
 
 #[test]
 fn run_default_scenario_prints_a_summary() {

@@ -3,29 +3,11 @@
 
 mod common;
 
-use std::process::{Command, Output};
-
 use common::*;
-
-fn cosim(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_cosim"))
-        .args(args)
-        .current_dir(workspace_root())
-        .output()
-        .expect("cosim runs")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 #[test]
 fn design_prints_eq29_and_the_eigenvalues_of_eq27() {
-    let o = cosim(&["design"]);
+    let o = cosim_without_fmus(&["design"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = stdout(&o);
     // Eq (29), to all four printed decimals, from the rounded eq (27) matrices.
@@ -58,7 +40,7 @@ fn design_prints_eq29_and_the_eigenvalues_of_eq27() {
 
 #[test]
 fn json_gains_feed_the_controller() {
-    let o = cosim(&["design", "--json", "--q", "10,0,1,0", "--r", "0.5"]);
+    let o = cosim_without_fmus(&["design", "--json", "--q", "10,0,1,0", "--r", "0.5"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let kp = |design: &str| -> Vec<f64> {
@@ -95,14 +77,14 @@ fn json_gains_feed_the_controller() {
     plant();
     controller();
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
-    let o = cosim(&args);
+    let o = cosim_without_fmus(&args);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stdout(&o).contains("fell:          no"), "{}", stdout(&o));
 }
 
 #[test]
 fn changed_parameters_change_only_the_unrounded_designs() {
-    let o = cosim(&["design", "--param", "l=0.25", "--param", "J=0"]);
+    let o = cosim_without_fmus(&["design", "--param", "l=0.25", "--param", "J=0"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = stdout(&o);
     assert!(
@@ -138,7 +120,7 @@ fn bad_input_is_a_one_line_error_naming_it() {
         (&["design", "--r", "0"][..], "--r `0`"),
         (&["design", "--param", "G=0"][..], "not controllable"),
     ] {
-        let o = cosim(args);
+        let o = cosim_without_fmus(args);
         assert_eq!(o.status.code(), Some(1), "{args:?}: {}", stderr(&o));
         let err = stderr(&o);
         assert_eq!(err.lines().count(), 1, "{err}");

@@ -2,8 +2,6 @@
 
 mod common;
 
-use std::process::{Command, Output};
-
 use common::*;
 use harness::linearize::{Interface, linearize};
 use nalgebra::DMatrix;
@@ -192,24 +190,6 @@ fn co_simulation_only_gives_d() {
         lin.notes
     );
     assert!(lin.text().contains("note: Co-Simulation only"));
-}
-
-fn cosim(args: &[&str]) -> Output {
-    plant();
-    controller();
-    Command::new(env!("CARGO_BIN_EXE_cosim"))
-        .args(args)
-        .current_dir(workspace_root())
-        .output()
-        .expect("cosim runs")
-}
-
-fn one_line_error(o: &Output) -> String {
-    let err = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert_eq!(o.status.code(), Some(1), "stderr: {err}");
-    assert_eq!(err.lines().count(), 1, "one line: {err}");
-    assert!(err.starts_with("error: "), "{err}");
-    err
 }
 
 #[test]

@@ -4,7 +4,7 @@
 mod common;
 
 use std::path::Path;
-use std::process::{Command, Output};
+use std::process::Command;
 
 use common::*;
 use harness::import::Value;
@@ -122,28 +122,6 @@ fn the_state_file_records_the_resolved_scenario_and_guids() {
     // FMU paths are absolute, so the file resumes from any directory.
     let saved = file.scenario(Path::new("state.json")).unwrap();
     assert!(saved.fmus.values().all(|e| e.path.is_absolute()));
-}
-
-fn cosim(args: &[&str]) -> Output {
-    plant();
-    controller();
-    Command::new(env!("CARGO_BIN_EXE_cosim"))
-        .args(args)
-        .current_dir(workspace_root())
-        .output()
-        .expect("cosim runs")
-}
-
-fn one_line_error(o: &Output) -> String {
-    let err = String::from_utf8_lossy(&o.stderr).into_owned();
-    assert_eq!(o.status.code(), Some(1), "stderr: {err}");
-    assert_eq!(err.lines().count(), 1, "one line: {err}");
-    assert!(err.starts_with("error: "), "{err}");
-    err
-}
-
-fn arg(p: &Path) -> &str {
-    p.to_str().unwrap()
 }
 
 #[test]

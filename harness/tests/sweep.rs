@@ -5,7 +5,6 @@
 mod common;
 
 use std::path::Path;
-use std::process::{Command, Output};
 
 use common::*;
 use harness::import::Value;
@@ -13,42 +12,6 @@ use harness::observer::EndReason;
 use harness::scenario::Override;
 use harness::sweep::{self, BoundarySettings, Criterion, Engine, Job, Law, Settings, Verdict};
 use harness::{MemoryRecorder, Simulation};
-
-fn cosim(args: &[&str]) -> Output {
-    plant();
-    controller();
-    Command::new(env!("CARGO_BIN_EXE_cosim"))
-        .args(args)
-        .current_dir(workspace_root())
-        .output()
-        .expect("cosim runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn ok(o: &Output) -> String {
-    assert!(o.status.success(), "{}", stderr(o));
-    stdout(o)
-}
-
-/// A failed command: exit 1, one line on stderr, which is returned.
-fn one_line_error(o: &Output) -> String {
-    assert_eq!(o.status.code(), Some(1), "stderr: {}", stderr(o));
-    let err = stderr(o);
-    assert_eq!(err.lines().count(), 1, "one line: {err}");
-    assert!(err.starts_with("error: "), "{err}");
-    err
-}
-
-fn arg(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
 
 fn rig_engine(criterion: Criterion, early_stop: bool) -> Engine {
     let mut settings = Settings::new(default_scenario());

@@ -5,6 +5,7 @@
 use std::collections::BTreeMap;
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
 
 use harness::Scenario;
 use harness::scenario::BUILTIN_TOML;
@@ -218,4 +219,53 @@ pub fn read_mcap(path: &Path) -> McapContents {
 pub fn guid_of(fmu: &Path) -> String {
     let fmu = harness::import::unpack(fmu, &Default::default()).unwrap();
     fmu.model_description().guid.clone()
+}
+
+/// Runs the `cosim` binary with `args` in the workspace root, where the built-in
+/// scenario finds `target/fmu/*.fmu`, after checking that the FMUs are there.
+pub fn cosim(args: &[&str]) -> Output {
+    plant();
+    controller();
+    cosim_without_fmus(args)
+}
+
+/// Runs the `cosim` binary with `args` in the workspace root (for commands that
+/// need no FMU).
+pub fn cosim_without_fmus(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_cosim"))
+        .args(args)
+        .current_dir(workspace_root())
+        .output()
+        .expect("cosim runs")
+}
+
+/// A command's standard error as text.
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A command's standard output as text.
+pub fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// The standard output of a command that must have succeeded.
+pub fn ok(o: &Output) -> String {
+    assert!(o.status.success(), "{}", stderr(o));
+    stdout(o)
+}
+
+/// The standard error of a command that must have failed with exit code 1 and one
+/// line starting `error: `.
+pub fn one_line_error(o: &Output) -> String {
+    assert_eq!(o.status.code(), Some(1), "stderr: {}", stderr(o));
+    let err = stderr(o);
+    assert_eq!(err.lines().count(), 1, "one line: {err}");
+    assert!(err.starts_with("error: "), "{err}");
+    err
+}
+
+/// A path as a command-line argument.
+pub fn arg(p: &Path) -> &str {
+    p.to_str().expect("test paths are UTF-8")
 }
