@@ -36,6 +36,22 @@ const FMI_OVER_DIRECT: f64 = 1.2;
 const MCAP_OVERHEAD: f64 = 0.10;
 const FMPY_OVER_FMI: f64 = 20.0;
 const PEAK_RSS_MB: f64 = 30.0;
+const GRID_WALL_S: f64 = 5.0;
+const GRID_SPEEDUP: f64 = 1.8;
+
+/// The region-of-attraction grid of the benchmark: 100 x 100 (theta0, theta_dot0)
+/// points, each a 10 s closed-loop run through both FMUs.
+const GRID_ARGS: [&str; 8] = [
+    "sweep",
+    "--grid",
+    "--law",
+    "nonlinear",
+    "--theta0",
+    "0:1.6:100",
+    "--theta-dot0",
+    "-8:8:100",
+];
+const GRID_RUNS: f64 = 10_000.0;
 
 /// How many timed runs of each kind.
 pub struct Options {
@@ -47,6 +63,8 @@ pub struct Options {
     pub fmpy_runs: usize,
     /// `cosim run` children for the peak memory.
     pub cosim_runs: usize,
+    /// Rounds of the grid sweep, each once with 1 thread and once with 2 (0: skip).
+    pub grid_rounds: usize,
 }
 
 /// One `cosim run` child: wall time and peak resident set size, and the peak of
@@ -104,12 +122,126 @@ pub fn bench(options: &Options) -> Result {
         .collect::<Result<Vec<_>>>();
     let _ = std::fs::remove_dir_all(&out_dir);
     let children = children?;
+    let grid = grid_sweeps(&cosim, &root, options.grid_rounds)?;
     let load_after = load_average();
 
     let figures = Figures::read(&reports, &fmpys)?;
     check_fmpy_trajectory(&figures)?;
     print_table(options, &figures, &children, (load_before, load_after));
+    if let Some(grid) = &grid {
+        print_grid(grid);
+    }
     Ok(())
+}
+
+/// Wall times of the grid sweep as a child process, seconds.
+struct GridTimes {
+    one_thread: Timing,
+    two_threads: Timing,
+    rounds: usize,
+}
+
+/// Runs the grid sweep `rounds` times with 1 thread and with 2, alternating, as
+/// `cosim sweep` child processes timed from spawn to exit (loading the FMUs
+/// included). Fails if the two thread counts write different results.
+fn grid_sweeps(cosim: &Path, root: &Path, rounds: usize) -> Result<Option<GridTimes>> {
+    if rounds == 0 {
+        return Ok(None);
+    }
+    let out_dir = std::env::temp_dir().join(format!("cosim-grid-{}", std::process::id()));
+    std::fs::create_dir_all(&out_dir)
+        .map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
+    let result = (|| {
+        let mut walls = [Vec::new(), Vec::new()];
+        for round in 1..=rounds {
+            for (i, threads) in [1, 2].into_iter().enumerate() {
+                eprintln!(
+                    "==> round {round}/{rounds}: cosim {} --threads {threads}",
+                    GRID_ARGS.join(" ")
+                );
+                let out = out_dir.join(format!("grid-{threads}.csv"));
+                let started = Instant::now();
+                let output = Command::new(cosim)
+                    .args(GRID_ARGS)
+                    .arg("--threads")
+                    .arg(threads.to_string())
+                    .arg("--out")
+                    .arg(&out)
+                    .current_dir(root)
+                    .stdin(Stdio::null())
+                    .output()
+                    .map_err(|e| format!("cannot start cosim sweep: {e}"))?;
+                walls[i].push(started.elapsed().as_secs_f64());
+                if !output.status.success() {
+                    return Err(format!(
+                        "cosim sweep --threads {threads} failed ({}): {}",
+                        output.status,
+                        String::from_utf8_lossy(&output.stderr).trim()
+                    ));
+                }
+            }
+            let read = |threads: usize| {
+                let path = out_dir.join(format!("grid-{threads}.csv"));
+                std::fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))
+            };
+            if read(1)? != read(2)? {
+                return Err(
+                    "the grid sweep wrote different results with 1 and 2 threads".to_string(),
+                );
+            }
+        }
+        let [one, two] = walls;
+        Ok(Some(GridTimes {
+            one_thread: Timing::of(one),
+            two_threads: Timing::of(two),
+            rounds,
+        }))
+    })();
+    let _ = std::fs::remove_dir_all(&out_dir);
+    result
+}
+
+fn print_grid(g: &GridTimes) {
+    println!();
+    println!(
+        "region-of-attraction grid: cosim {} --threads N (100 x 100 = 10 000 runs of 10 s through both FMUs), child process wall time, {} rounds",
+        GRID_ARGS.join(" "),
+        g.rounds
+    );
+    println!(
+        "{:<58} {:>10} {:>10} {:>9}  verdict",
+        "", "medians", "minima", "target"
+    );
+    for (label, t) in [("1 thread", g.one_thread), ("2 threads", g.two_threads)] {
+        println!(
+            "{:<58} {:>10} {:>10} {:>9}  {}",
+            format!("{label}: wall time (runs/s)"),
+            format!("{:.2} s ({:.0})", t.median, GRID_RUNS / t.median),
+            format!("{:.2} s ({:.0})", t.min, GRID_RUNS / t.min),
+            if label == "2 threads" {
+                format!("<= {GRID_WALL_S:.0} s")
+            } else {
+                String::new()
+            },
+            if label == "2 threads" {
+                verdict(t.median <= GRID_WALL_S)
+            } else {
+                ""
+            }
+        );
+    }
+    let (median, min) = (
+        g.one_thread.median / g.two_threads.median,
+        g.one_thread.min / g.two_threads.min,
+    );
+    println!(
+        "{:<58} {:>10} {:>10} {:>9}  {}",
+        "speed-up, 2 threads over 1",
+        format!("{median:.2}x"),
+        format!("{min:.2}x"),
+        format!(">= {GRID_SPEEDUP:.1}x"),
+        verdict(median >= GRID_SPEEDUP)
+    );
 }
 
 /// The helper mode, `xtask bench -- COMMAND...`: runs COMMAND as a child (stdout

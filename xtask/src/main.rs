@@ -67,6 +67,10 @@ enum Task {
         /// `cosim run` child processes to measure.
         #[arg(long, default_value_t = 5)]
         cosim_runs: usize,
+        /// Rounds of the 100 x 100 region-of-attraction grid, each with 1 and with 2
+        /// threads (0 skips it).
+        #[arg(long, default_value_t = 2)]
+        grid_rounds: usize,
         /// Helper mode, used by the benchmark itself: run COMMAND as a child and print
         /// its peak memory as JSON.
         #[arg(last = true, hide = true, value_name = "COMMAND")]
@@ -115,12 +119,14 @@ fn main() -> ExitCode {
             runs,
             fmpy_runs,
             cosim_runs,
+            grid_rounds,
             ..
         } => bench::bench(&bench::Options {
             rounds,
             runs,
             fmpy_runs,
             cosim_runs,
+            grid_rounds,
         }),
         Task::Crosscheck => {
             package_fmus().and_then(|paths| crosscheck::write_all(&workspace_root(), &paths))
