@@ -1,12 +1,16 @@
-//! The report's pictures, drawn as SVG with plotters.
+//! The report's pictures, drawn with plotters twice: as SVG and as PNG.
 //!
-//! Only SVG: plotters draws text into a bitmap through a font backend (`ttf`, which
-//! finds system fonts, or `ab_glyph`, which needs a font file registered at run
-//! time); without one, its bitmap backend panics at the first label. SVG text is
-//! left to the viewer's fonts, so it needs none.
+//! Every figure is one drawing function over any plotters backend ([`Draw`]), so
+//! the two files show the same picture. The PNG's text is rasterized by plotters'
+//! `ab_glyph` font backend from DejaVu Sans compiled into the binary (the `dejavu`
+//! crate), so no system font is needed; the SVG's text is left to the viewer's
+//! `sans-serif` font, laid out with the same font's metrics.
+
+use std::sync::OnceLock;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::{FontStyle, register_font};
 
 use harness::sweep::{GridMap, Law, Verdict};
 
@@ -26,6 +30,72 @@ const FONT: &str = "sans-serif";
 
 fn plot_error<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> Error {
     Error::Plot(e.to_string())
+}
+
+/// Registers DejaVu Sans as [`FONT`] for plotters, once per process.
+fn register_fonts() -> Result<()> {
+    static REGISTERED: OnceLock<std::result::Result<(), String>> = OnceLock::new();
+    REGISTERED
+        .get_or_init(|| {
+            register_font(FONT, FontStyle::Normal, dejavu::sans::regular())
+                .map_err(|_| "DejaVu Sans (from the dejavu crate) is not a usable font".to_string())
+        })
+        .clone()
+        .map_err(Error::Plot)
+}
+
+/// A picture that can be drawn on any plotters backend.
+trait Draw {
+    /// Width and height, pixels.
+    const SIZE: (u32, u32);
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>;
+}
+
+/// One figure as SVG text and as PNG bytes.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Picture {
+    /// The SVG document.
+    pub svg: String,
+    /// The PNG file, 8-bit RGB.
+    pub png: Vec<u8>,
+}
+
+/// Draws `figure` as SVG and as PNG.
+fn render<F: Draw>(figure: &F) -> Result<Picture> {
+    register_fonts()?;
+    let (width, height) = F::SIZE;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, F::SIZE).into_drawing_area();
+        figure.draw(&root)?;
+        root.present().map_err(plot_error)?;
+    }
+    let mut rgb = vec![0u8; width as usize * height as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, F::SIZE).into_drawing_area();
+        figure.draw(&root)?;
+        root.present().map_err(plot_error)?;
+    }
+    Ok(Picture {
+        svg,
+        png: encode_png(&rgb, width, height)?,
+    })
+}
+
+/// `rgb` (8-bit, row by row) as a PNG file.
+fn encode_png(rgb: &[u8], width: u32, height: u32) -> Result<Vec<u8>> {
+    let fail = |e: png::EncodingError| Error::Plot(format!("encoding a PNG: {e}"));
+    let mut out = Vec::new();
+    let mut encoder = png::Encoder::new(&mut out, width, height);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    // Line art: the slowest setting is still fast here, and the files a third smaller.
+    encoder.set_compression(png::Compression::Best);
+    let mut writer = encoder.write_header().map_err(fail)?;
+    writer.write_image_data(rgb).map_err(fail)?;
+    writer.finish().map_err(fail)?;
+    Ok(out)
 }
 
 /// Points drawn per curve, at most (plus the last one).
@@ -107,13 +177,40 @@ fn failure_note(trajectory: &Trajectory) -> Option<(f64, String)> {
 
 /// Draws `theta(t)` of runs (one per law) from the same start: figs 6, 7 and 8.
 /// `band` is drawn as a grey band around 0, rad.
-pub fn theta_figure(title: &str, runs: &[&Trajectory], duration: f64, band: f64) -> Result<String> {
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (900, 480)).into_drawing_area();
+pub fn theta_figure(
+    title: &str,
+    runs: &[&Trajectory],
+    duration: f64,
+    band: f64,
+) -> Result<Picture> {
+    render(&ThetaFigure {
+        title,
+        runs,
+        duration,
+        band,
+    })
+}
+
+struct ThetaFigure<'a> {
+    title: &'a str,
+    runs: &'a [&'a Trajectory],
+    duration: f64,
+    band: f64,
+}
+
+impl Draw for ThetaFigure<'_> {
+    const SIZE: (u32, u32) = (900, 480);
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
+        let ThetaFigure {
+            title,
+            runs,
+            duration,
+            band,
+        } = *self;
         root.fill(&WHITE).map_err(plot_error)?;
         let (y0, y1) = range(runs.iter().flat_map(|r| r.theta.iter().copied()), 0.2);
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(root)
             .caption(title, (FONT, 20))
             .margin(12)
             .margin_right(24)
@@ -192,14 +289,13 @@ pub fn theta_figure(title: &str, runs: &[&Trajectory], duration: f64, band: f64)
             .background_style(WHITE.mix(0.9))
             .draw()
             .map_err(plot_error)?;
-        root.present().map_err(plot_error)?;
+        Ok(())
     }
-    Ok(svg)
 }
 
 /// One panel of [`states_figure`].
-fn panel(
-    area: &DrawingArea<SVGBackend<'_>, Shift>,
+fn panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
     run: &Trajectory,
     values: &[f64],
     label: &str,
@@ -247,10 +343,29 @@ fn panel(
 }
 
 /// All four states and `u` of one run, stacked: fig 11.
-pub fn states_figure(title: &str, run: &Trajectory, duration: f64) -> Result<String> {
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (900, 1050)).into_drawing_area();
+pub fn states_figure(title: &str, run: &Trajectory, duration: f64) -> Result<Picture> {
+    render(&StatesFigure {
+        title,
+        run,
+        duration,
+    })
+}
+
+struct StatesFigure<'a> {
+    title: &'a str,
+    run: &'a Trajectory,
+    duration: f64,
+}
+
+impl Draw for StatesFigure<'_> {
+    const SIZE: (u32, u32) = (900, 1050);
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
+        let StatesFigure {
+            title,
+            run,
+            duration,
+        } = *self;
         root.fill(&WHITE).map_err(plot_error)?;
         let root = root.titled(title, (FONT, 20)).map_err(plot_error)?;
         let panels = root.split_evenly((5, 1));
@@ -265,9 +380,8 @@ pub fn states_figure(title: &str, run: &Trajectory, duration: f64) -> Result<Str
             let x_desc = (i == 4).then_some("time t [s]");
             panel(area, run, values, label, duration, x_desc)?;
         }
-        root.present().map_err(plot_error)?;
+        Ok(())
     }
-    Ok(svg)
 }
 
 /// The colour and legend text of a verdict in the maps.
@@ -285,10 +399,29 @@ fn verdict_style(verdict: Verdict) -> (RGBColor, &'static str) {
 
 /// A 2-D region-of-attraction map: one coloured cell per run, `theta0` across and
 /// `theta_dot0` up; `boundary` (the 1-D result, if given) is marked on `theta_dot0 = 0`.
-pub fn roa_map(title: &str, map: &GridMap, boundary: Option<f64>) -> Result<String> {
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (820, 620)).into_drawing_area();
+pub fn roa_map(title: &str, map: &GridMap, boundary: Option<f64>) -> Result<Picture> {
+    render(&RoaMap {
+        title,
+        map,
+        boundary,
+    })
+}
+
+struct RoaMap<'a> {
+    title: &'a str,
+    map: &'a GridMap,
+    boundary: Option<f64>,
+}
+
+impl Draw for RoaMap<'_> {
+    const SIZE: (u32, u32) = (820, 620);
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()> {
+        let RoaMap {
+            title,
+            map,
+            boundary,
+        } = *self;
         root.fill(&WHITE).map_err(plot_error)?;
         let half = |v: &[f64]| {
             if v.len() > 1 {
@@ -300,7 +433,7 @@ pub fn roa_map(title: &str, map: &GridMap, boundary: Option<f64>) -> Result<Stri
         let (dx, dy) = (half(&map.theta0), half(&map.theta_dot0));
         let x = (map.theta0[0] - dx)..(map.theta0[map.theta0.len() - 1] + dx);
         let y = (map.theta_dot0[0] - dy)..(map.theta_dot0[map.theta_dot0.len() - 1] + dy);
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(root)
             .caption(title, (FONT, 19))
             .margin(12)
             .x_label_area_size(45)
@@ -340,7 +473,10 @@ pub fn roa_map(title: &str, map: &GridMap, boundary: Option<f64>) -> Result<Stri
             chart
                 .draw_series(cells)
                 .map_err(plot_error)?
-                .label(format!("{text}: {count} runs"))
+                .label(format!(
+                    "{text}: {count} run{}",
+                    if count == 1 { "" } else { "s" }
+                ))
                 .legend(move |(x, y)| {
                     Rectangle::new([(x, y - 6), (x + 14, y + 6)], colour.filled())
                 });
@@ -364,14 +500,96 @@ pub fn roa_map(title: &str, map: &GridMap, boundary: Option<f64>) -> Result<Stri
             .background_style(WHITE.mix(0.9))
             .draw()
             .map_err(plot_error)?;
-        root.present().map_err(plot_error)?;
+        Ok(())
     }
-    Ok(svg)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use harness::sweep::Outcome;
+
+    /// A decaying swing and a fall, one per law.
+    fn runs() -> Vec<Trajectory> {
+        let t: Vec<f64> = (0..=500).map(|k| k as f64 * 0.02).collect();
+        let run = |law, theta: Vec<f64>, verdict, time| Trajectory {
+            configuration: "test".to_string(),
+            law,
+            theta0: 1.0,
+            theta_dot: vec![0.0; theta.len()],
+            z: vec![0.0; theta.len()],
+            z_dot: vec![0.0; theta.len()],
+            u: vec![0.0; theta.len()],
+            t: t[..theta.len()].to_vec(),
+            theta,
+            outcome: Outcome {
+                verdict,
+                time,
+                message: None,
+            },
+        };
+        vec![
+            run(
+                Law::Nonlinear,
+                t.iter().map(|t| (-t).exp() * (5.0 * t).cos()).collect(),
+                Verdict::Success,
+                10.0,
+            ),
+            run(
+                Law::Linear,
+                t[..60].iter().map(|t| 1.0 + t * t).collect(),
+                Verdict::Fell,
+                1.18,
+            ),
+        ]
+    }
+
+    /// Decodes a PNG: (width, height, RGB bytes).
+    fn decode(png_bytes: &[u8]) -> (u32, u32, Vec<u8>) {
+        let decoder = png::Decoder::new(std::io::Cursor::new(png_bytes));
+        let mut reader = decoder.read_info().expect("a PNG header");
+        let mut rgb = vec![0; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut rgb).expect("PNG image data");
+        assert_eq!(info.color_type, png::ColorType::Rgb);
+        rgb.truncate(info.buffer_size());
+        (info.width, info.height, rgb)
+    }
+
+    #[test]
+    fn figures_are_drawn_as_svg_and_as_png_with_text() {
+        let runs = runs();
+        let refs: Vec<&Trajectory> = runs.iter().collect();
+        let picture = theta_figure("θ(t) test", &refs, 10.0, 0.05).unwrap();
+        assert!(picture.svg.starts_with("<svg"), "{}", &picture.svg[..40]);
+        assert!(picture.svg.contains("pendulum angle θ [rad]"));
+        let (width, height, rgb) = decode(&picture.png);
+        assert_eq!((width, height), ThetaFigure::SIZE);
+        // Both laws' colours are drawn, and text: dark grey pixels, which no curve has.
+        let pixels: Vec<[u8; 3]> = rgb.chunks(3).map(|p| [p[0], p[1], p[2]]).collect();
+        for law in [Law::Linear, Law::Nonlinear] {
+            let c = law_colour(law);
+            assert!(pixels.iter().any(|p| *p == [c.0, c.1, c.2]), "{law} curve");
+        }
+        let dark = pixels.iter().filter(|p| p.iter().all(|&v| v < 80)).count();
+        assert!(
+            dark > 2000,
+            "only {dark} dark pixels: no text or axes drawn"
+        );
+        // The same drawing again gives the same bytes.
+        assert_eq!(
+            theta_figure("θ(t) test", &refs, 10.0, 0.05).unwrap(),
+            picture
+        );
+    }
+
+    #[test]
+    fn the_caption_is_rendered_into_the_png() {
+        let runs = runs();
+        let refs: Vec<&Trajectory> = runs.iter().collect();
+        let with = decode(&theta_figure("A caption", &refs, 10.0, 0.05).unwrap().png).2;
+        let without = decode(&theta_figure("", &refs, 10.0, 0.05).unwrap().png).2;
+        assert_ne!(with, without, "the caption changed no pixel");
+    }
 
     #[test]
     fn thinning_keeps_the_ends() {

@@ -1,5 +1,5 @@
 //! The reproduction report of An and Choi (1995): `report/REPORT.md` and
-//! `report/figures/*.svg`, regenerated from scratch through the two FMUs.
+//! `report/figures/*.svg` and `*.png`, regenerated from scratch through the two FMUs.
 //!
 //! [`generate`] runs everything through the packaged FMUs in `<root>/target/fmu/`
 //! (built by `cargo xtask fmus`) with the co-simulation master of the `harness`
@@ -173,13 +173,40 @@ impl Results {
     }
 }
 
-/// One generated figure.
+/// One generated figure, as SVG and as PNG.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Figure {
-    /// File name inside `figures/`.
+    /// File name of the SVG inside `figures/` (`*.svg`).
     pub file: String,
     /// The SVG text.
     pub svg: String,
+    /// The same picture as a PNG file.
+    pub png: Vec<u8>,
+}
+
+impl Figure {
+    /// The figure drawn as `picture`, saved as `file` (`*.svg`) and its PNG twin.
+    pub fn new(file: String, picture: figures::Picture) -> Figure {
+        Figure {
+            file,
+            svg: picture.svg,
+            png: picture.png,
+        }
+    }
+
+    /// File name of the PNG inside `figures/`: the SVG's, ending in `.png`.
+    pub fn png_file(&self) -> String {
+        let stem = self.file.strip_suffix(".svg").unwrap_or(&self.file);
+        format!("{stem}.png")
+    }
+
+    /// Both files: (name, bytes).
+    pub fn files(&self) -> [(String, &[u8]); 2] {
+        [
+            (self.file.clone(), self.svg.as_bytes()),
+            (self.png_file(), self.png.as_slice()),
+        ]
+    }
 }
 
 /// The generated report.
@@ -187,7 +214,7 @@ pub struct Figure {
 pub struct Report {
     /// `REPORT.md`.
     pub markdown: String,
-    /// `figures/*.svg`, in name order.
+    /// `figures/*.svg` and `*.png`, in name order.
     pub figures: Vec<Figure>,
 }
 
@@ -198,42 +225,54 @@ pub const REPORT_FILE: &str = "REPORT.md";
 pub const FIGURES_DIR: &str = "figures";
 
 impl Report {
-    /// Writes `REPORT.md` and `figures/*.svg` into `dir` (created), and removes SVG
-    /// files in `figures/` that the report no longer has.
+    /// Writes `REPORT.md` and `figures/*.svg` and `*.png` into `dir` (created), and
+    /// removes figure files in `figures/` that the report no longer has.
     pub fn write(&self, dir: &Path) -> Result<()> {
         let figures = dir.join(FIGURES_DIR);
         std::fs::create_dir_all(&figures).map_err(|e| Error::Io(figures.clone(), e))?;
-        for stale in svg_files(&figures)? {
-            if !self.figures.iter().any(|f| f.file == stale) {
+        for stale in figure_files(&figures)? {
+            if !self.has_file(&stale) {
                 let path = figures.join(&stale);
                 std::fs::remove_file(&path).map_err(|e| Error::Io(path, e))?;
             }
         }
         for figure in &self.figures {
-            let path = figures.join(&figure.file);
-            std::fs::write(&path, &figure.svg).map_err(|e| Error::Io(path, e))?;
+            for (name, bytes) in figure.files() {
+                let path = figures.join(name);
+                std::fs::write(&path, bytes).map_err(|e| Error::Io(path, e))?;
+            }
         }
         let path = dir.join(REPORT_FILE);
         std::fs::write(&path, &self.markdown).map_err(|e| Error::Io(path, e))
     }
 
+    /// Whether `name` is one of the figure files.
+    fn has_file(&self, name: &str) -> bool {
+        self.figures
+            .iter()
+            .any(|f| f.file == name || f.png_file() == name)
+    }
+
     /// How the files in `dir` differ from this report: one line per file that is
-    /// missing, different or extra (SVG files in `figures/` only). Empty when equal.
+    /// missing, different or extra (SVG and PNG files in `figures/` only). Empty when
+    /// equal.
     pub fn differences(&self, dir: &Path) -> Result<Vec<String>> {
         let mut out = Vec::new();
-        let mut compare = |path: PathBuf, expected: &str| match std::fs::read(&path) {
-            Ok(bytes) if bytes == expected.as_bytes() => {}
+        let mut compare = |path: PathBuf, expected: &[u8]| match std::fs::read(&path) {
+            Ok(bytes) if bytes == expected => {}
             Ok(_) => out.push(format!("{} differs", path.display())),
             Err(_) => out.push(format!("{} is missing", path.display())),
         };
-        compare(dir.join(REPORT_FILE), &self.markdown);
+        compare(dir.join(REPORT_FILE), self.markdown.as_bytes());
         let figures = dir.join(FIGURES_DIR);
         for figure in &self.figures {
-            compare(figures.join(&figure.file), &figure.svg);
+            for (name, bytes) in figure.files() {
+                compare(figures.join(name), bytes);
+            }
         }
         if figures.is_dir() {
-            for name in svg_files(&figures)? {
-                if !self.figures.iter().any(|f| f.file == name) {
+            for name in figure_files(&figures)? {
+                if !self.has_file(&name) {
                     out.push(format!(
                         "{} is not part of the report",
                         figures.join(name).display()
@@ -245,13 +284,13 @@ impl Report {
     }
 }
 
-/// The `*.svg` file names in `dir`, sorted.
-fn svg_files(dir: &Path) -> Result<Vec<String>> {
+/// The `*.svg` and `*.png` file names in `dir`, sorted.
+fn figure_files(dir: &Path) -> Result<Vec<String>> {
     let mut names = Vec::new();
     for entry in std::fs::read_dir(dir).map_err(|e| Error::Io(dir.to_owned(), e))? {
         let entry = entry.map_err(|e| Error::Io(dir.to_owned(), e))?;
         let name = entry.file_name().to_string_lossy().into_owned();
-        if name.ends_with(".svg") {
+        if name.ends_with(".svg") || name.ends_with(".png") {
             names.push(name);
         }
     }

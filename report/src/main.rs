@@ -1,4 +1,4 @@
-//! `report`: regenerates `report/REPORT.md` and `report/figures/*.svg` through the
+//! `report`: regenerates `report/REPORT.md` and `report/figures/*.svg` (and `*.png`) through the
 //! FMUs (run by `cargo xtask reproduce`, which packages the FMUs first).
 
 use std::path::PathBuf;

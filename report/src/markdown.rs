@@ -261,7 +261,7 @@ pub fn render(r: &Results) -> Result<Report> {
         md,
         "`{}` packages the FMUs (`cargo xtask fmus`: `target/fmu/InvertedPendulum.fmu` and \
          `target/fmu/NonlinearController.fmu`) and runs the `report` binary, which rewrites \
-         `report/REPORT.md` and `report/figures/*.svg`. Every number below comes from closed-loop \
+         `report/REPORT.md` and `report/figures/*.svg` and `*.png`. Every number below comes from closed-loop \
          co-simulations of the two FMUs by the harness master (`harness::Simulation`, through \
          `harness::sweep::Engine` for the many runs), {} runs in all; the gains and eigenvalues \
          come from `cosim design` (`harness::design_cmd`).\n",
@@ -269,9 +269,9 @@ pub fn render(r: &Results) -> Result<Report> {
         r.runs
     );
     md.push_str(
-        "The figures are SVG only. plotters draws text into a bitmap through a font backend (its \
-         `ttf` feature finds system fonts, `ab_glyph` needs a font file registered at run time); \
-         without one its bitmap backend panics at the first label, so PNG is not produced.\n\n",
+        "Every figure is written twice from one drawing, as SVG (shown here) and as PNG beside it \
+         (`report/figures/*.png`); the PNG's text is drawn from DejaVu Sans compiled into the \
+         `report` binary, so no system font is needed.\n\n",
     );
 
     // ---------------------------------------------------------------- model
@@ -520,10 +520,10 @@ pub fn render(r: &Results) -> Result<Report> {
             nc.name
         );
         let file = angle_file(figure, *angle);
-        figures.push(Figure {
-            file: file.clone(),
-            svg: figures::theta_figure(&title, &runs, criterion.duration, loose)?,
-        });
+        figures.push(Figure::new(
+            file.clone(),
+            figures::theta_figure(&title, &runs, criterion.duration, loose)?,
+        ));
         let what: Vec<String> = runs
             .iter()
             .map(|t| format!("the {} law {}", t.law, outcome_text(&t.outcome)))
@@ -581,10 +581,10 @@ pub fn render(r: &Results) -> Result<Report> {
             shown.configuration
         )
     };
-    figures.push(Figure {
-        file: "fig11-experiment.svg".to_string(),
-        svg: figures::states_figure(&title, shown, criterion.duration)?,
-    });
+    figures.push(Figure::new(
+        "fig11-experiment.svg".to_string(),
+        figures::states_figure(&title, shown, criterion.duration)?,
+    ));
     let _ = writeln!(
         md,
         "![{title}](figures/fig11-experiment.svg)\n\n*Like the paper's fig. 11: θ, dθ/dt, z, dz/dt (the plant's true states) and u, for {label}. {}; largest \\|u\\| {} V; over the last {} s, largest \\|θ\\| {} rad.*\n",
@@ -633,10 +633,10 @@ pub fn render(r: &Results) -> Result<Report> {
             map.law, map.configuration
         );
         let file = map_file(map);
-        figures.push(Figure {
-            file: file.clone(),
-            svg: figures::roa_map(&title, map, Some(b))?,
-        });
+        figures.push(Figure::new(
+            file.clone(),
+            figures::roa_map(&title, map, Some(b))?,
+        ));
         let _ = writeln!(md, "![{title}](figures/{file})\n");
     }
 

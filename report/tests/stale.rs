@@ -7,14 +7,14 @@
 
 use std::path::Path;
 
-/// The `*.svg` names in `dir`, sorted (none if it does not exist).
-fn svgs(dir: &Path) -> Vec<String> {
+/// The `*.svg` and `*.png` names in `dir`, sorted (none if it does not exist).
+fn figure_files(dir: &Path) -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(dir)
         .map(|entries| {
             entries
                 .filter_map(|e| e.ok())
                 .map(|e| e.file_name().to_string_lossy().into_owned())
-                .filter(|n| n.ends_with(".svg"))
+                .filter(|n| n.ends_with(".svg") || n.ends_with(".png"))
                 .collect()
         })
         .unwrap_or_default();
@@ -34,10 +34,10 @@ fn committed_report_is_up_to_date() {
     let committed = root.join("report");
     let mut stale = Vec::new();
     let mut files = vec![report::REPORT_FILE.to_string()];
-    let fresh_svgs = svgs(&fresh.path().join(report::FIGURES_DIR));
-    assert_eq!(fresh_svgs.len(), generated.figures.len());
+    let fresh_figures = figure_files(&fresh.path().join(report::FIGURES_DIR));
+    assert_eq!(fresh_figures.len(), 2 * generated.figures.len());
     files.extend(
-        fresh_svgs
+        fresh_figures
             .iter()
             .map(|n| format!("{}/{n}", report::FIGURES_DIR)),
     );
@@ -49,8 +49,8 @@ fn committed_report_is_up_to_date() {
             Err(_) => stale.push(format!("{file} is missing")),
         }
     }
-    for name in svgs(&committed.join(report::FIGURES_DIR)) {
-        if !fresh_svgs.contains(&name) {
+    for name in figure_files(&committed.join(report::FIGURES_DIR)) {
+        if !fresh_figures.contains(&name) {
             stale.push(format!(
                 "{}/{name} is no longer generated",
                 report::FIGURES_DIR
