@@ -568,7 +568,7 @@ mod tests {
         let pixels: Vec<[u8; 3]> = rgb.chunks(3).map(|p| [p[0], p[1], p[2]]).collect();
         for law in [Law::Linear, Law::Nonlinear] {
             let c = law_colour(law);
-            assert!(pixels.iter().any(|p| *p == [c.0, c.1, c.2]), "{law} curve");
+            assert!(pixels.contains(&[c.0, c.1, c.2]), "{law} curve");
         }
         let dark = pixels.iter().filter(|p| p.iter().all(|&v| v < 80)).count();
         assert!(
