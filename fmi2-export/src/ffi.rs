@@ -677,6 +677,33 @@ unsafe fn write_out<T>(ptr: *mut T, value: T, function: Function) -> crate::Resu
     Ok(Success::Ok)
 }
 
+/// `fmi2GetStatus`, `fmi2GetIntegerStatus` and `fmi2GetStringStatus`, which have
+/// no answer for any kind here (`fmi2DoStep` never returns `fmi2Pending`): the
+/// arguments are checked, then the query is refused with a message naming the kind.
+///
+/// # Safety
+/// `c` must be NULL or a live instance of `M`.
+unsafe fn unavailable_status<M: Fmi2Model, T>(
+    c: fmi2Component,
+    function: Function,
+    kind: fmi2StatusKind,
+    value: *mut T,
+) -> fmi2Status {
+    unsafe {
+        call::<M>(c, function, |instance| {
+            instance.require_co_simulation(function)?;
+            let kind = status_kind(function, kind)?;
+            if value.is_null() {
+                return Err(Failure::error(format!(
+                    "{}: value is NULL",
+                    function.name()
+                )));
+            }
+            instance.no_status(function, kind)
+        })
+    }
+}
+
 /// `fmi2GetStatus`.
 ///
 /// # Safety
@@ -686,17 +713,7 @@ pub unsafe fn get_status<M: Fmi2Model>(
     kind: fmi2StatusKind,
     value: *mut fmi2Status,
 ) -> fmi2Status {
-    let function = Function::GetStatus;
-    unsafe {
-        call::<M>(c, function, |instance| {
-            instance.require_co_simulation(function)?;
-            let kind = status_kind(function, kind)?;
-            if value.is_null() {
-                return Err(Failure::error("fmi2GetStatus: value is NULL"));
-            }
-            instance.no_status(function, kind)
-        })
-    }
+    unsafe { unavailable_status::<M, _>(c, Function::GetStatus, kind, value) }
 }
 
 /// `fmi2GetRealStatus`.
@@ -728,17 +745,7 @@ pub unsafe fn get_integer_status<M: Fmi2Model>(
     kind: fmi2StatusKind,
     value: *mut fmi2Integer,
 ) -> fmi2Status {
-    let function = Function::GetIntegerStatus;
-    unsafe {
-        call::<M>(c, function, |instance| {
-            instance.require_co_simulation(function)?;
-            let kind = status_kind(function, kind)?;
-            if value.is_null() {
-                return Err(Failure::error("fmi2GetIntegerStatus: value is NULL"));
-            }
-            instance.no_status(function, kind)
-        })
-    }
+    unsafe { unavailable_status::<M, _>(c, Function::GetIntegerStatus, kind, value) }
 }
 
 /// `fmi2GetBooleanStatus`.
@@ -770,17 +777,7 @@ pub unsafe fn get_string_status<M: Fmi2Model>(
     kind: fmi2StatusKind,
     value: *mut fmi2String,
 ) -> fmi2Status {
-    let function = Function::GetStringStatus;
-    unsafe {
-        call::<M>(c, function, |instance| {
-            instance.require_co_simulation(function)?;
-            let kind = status_kind(function, kind)?;
-            if value.is_null() {
-                return Err(Failure::error("fmi2GetStringStatus: value is NULL"));
-            }
-            instance.no_status(function, kind)
-        })
-    }
+    unsafe { unavailable_status::<M, _>(c, Function::GetStringStatus, kind, value) }
 }
 
 /// What an `fmi2FMUstate` points to: a tagged box of serialized state bytes.

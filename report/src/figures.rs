@@ -1,10 +1,10 @@
 //! The report's pictures, drawn with plotters twice: as SVG and as PNG.
 //!
-//! Every figure is one drawing function over any plotters backend ([`Draw`]), so
-//! the two files show the same picture. The PNG's text is rasterized by plotters'
-//! `ab_glyph` font backend from DejaVu Sans compiled into the binary (the `dejavu`
-//! crate), so no system font is needed; the SVG's text is left to the viewer's
-//! `sans-serif` font, laid out with the same font's metrics.
+//! Every figure is one drawing function over any plotters backend (the private
+//! `Draw` trait), so the two files show the same picture. The PNG's text is
+//! rasterized by plotters' `ab_glyph` font backend from DejaVu Sans compiled into
+//! the binary (the `dejavu` crate), so no system font is needed; the SVG's text is
+//! left to the viewer's `sans-serif` font, laid out with the same font's metrics.
 
 use std::sync::OnceLock;
 
