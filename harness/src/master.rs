@@ -924,3 +924,60 @@ fn exchange_one(
     values[e.to][e.to_slot] = value;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn exchange(var_type: VarType, from: usize, to: usize, vr: u32) -> Exchange {
+        Exchange {
+            var_type,
+            from,
+            from_vr: vr,
+            from_slot: vr as usize,
+            to,
+            to_vr: 100 + vr,
+            to_slot: vr as usize,
+        }
+    }
+
+    #[test]
+    fn only_consecutive_real_connections_between_two_instances_are_grouped() {
+        let real = VarType::Real;
+        let exchanges = [
+            exchange(real, 0, 1, 0),
+            exchange(real, 0, 1, 1),
+            exchange(real, 1, 0, 2),
+            exchange(VarType::Integer, 0, 1, 3),
+            exchange(VarType::Integer, 0, 1, 4),
+            exchange(real, 0, 1, 5),
+            exchange(real, 0, 2, 6),
+            exchange(real, 2, 2, 7),
+            exchange(real, 2, 2, 8),
+        ];
+        let groups = ExchangeGroup::group(&exchanges);
+        let shape: Vec<Vec<u32>> = groups.iter().map(|g| g.from_vrs.clone()).collect();
+        assert_eq!(
+            shape,
+            [
+                vec![0, 1],
+                vec![2],
+                vec![3],
+                vec![4],
+                vec![5],
+                vec![6],
+                vec![7],
+                vec![8]
+            ]
+        );
+        assert_eq!(groups[0].to_vrs, [100, 101]);
+        assert_eq!(groups[0].buffer.len(), 2);
+        assert!(groups[0].batched() && !groups[2].batched());
+        // Every connection is kept, in order.
+        let flat: Vec<u32> = groups
+            .iter()
+            .flat_map(|g| g.connections.iter().map(|e| e.from_vr))
+            .collect();
+        assert_eq!(flat, (0..9).collect::<Vec<_>>());
+    }
+}

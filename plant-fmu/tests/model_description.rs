@@ -22,3 +22,14 @@ fn xml_carries_the_binary_guid_and_identifier() {
     let identifier = InvertedPendulum::info().model_identifier;
     assert!(xml.contains(&format!("<CoSimulation modelIdentifier=\"{identifier}\"")));
 }
+
+#[test]
+fn the_guid_is_computed_once_and_is_the_table_hash() {
+    let first = model_guid::<InvertedPendulum>();
+    // Cached: the same string, not a new one.
+    assert!(std::ptr::eq(first, model_guid::<InvertedPendulum>()));
+    assert_eq!(
+        first,
+        model_description::guid(InvertedPendulum::info(), InvertedPendulum::variables())
+    );
+}
