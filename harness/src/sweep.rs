@@ -41,7 +41,8 @@
 //! initialized again. Rebuilding the simulation for each run instead
 //! ([`Simulation::with_fmus`] on the loaded FMUs: the scenario checks and metadata,
 //! about 50 us, then `fmi2Instantiate` and `fmi2FreeInstance`) was measured slower, by
-//! some 5 % of a 10 s run at 20 ms (0.7 to 0.8 ms).
+//! some 5 % of a 10 s run at 20 ms when such a run took 0.7 to 0.8 ms; with the runs
+//! now about 0.26 ms, the 50 us alone would be a fifth of one.
 //!
 //! # Shards
 //!
