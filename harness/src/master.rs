@@ -199,6 +199,8 @@ impl std::fmt::Debug for Simulation {
     }
 }
 
+#[cold]
+#[inline(never)]
 fn at_time(error: Error, time_ns: u64) -> Error {
     match error {
         Error::Fmi {
@@ -637,15 +639,19 @@ impl Simulation {
             let (from, to) = (g.connections[0].from, g.connections[0].to);
             let source = &mut self.instances[from];
             source.get_real(&g.from_vrs, &mut g.buffer)?;
-            for (e, &v) in g.connections.iter().zip(&g.buffer) {
-                if !v.is_finite() {
-                    return Err(Error::NonFinite {
-                        instance: source.name().to_string(),
-                        variable: self.slaves[from].names[e.from_slot].clone(),
-                        value: v,
-                        time_ns,
-                    });
-                }
+            if let Some((e, &v)) = g
+                .connections
+                .iter()
+                .zip(&g.buffer)
+                .find(|(_, v)| !v.is_finite())
+            {
+                return Err(non_finite(
+                    source,
+                    &self.slaves[from],
+                    e.from_slot,
+                    v,
+                    time_ns,
+                ));
             }
             self.instances[to].set_real(&g.to_vrs, &g.buffer)?;
             for (e, &v) in g.connections.iter().zip(&g.buffer) {
@@ -710,17 +716,8 @@ impl Simulation {
         let t = to_seconds(self.time_ns());
         let h = to_seconds(self.grid.step_ns);
         for instance in &mut self.instances {
-            if let Err(mut error) = instance.do_step(t, h) {
-                if let Error::Fmi {
-                    status: Status::Discard,
-                    message,
-                    ..
-                } = &mut error
-                    && let Some(last) = instance.last_successful_time()
-                {
-                    message.push_str(&format!(" (last successful time {last} s)"));
-                }
-                return Err(error);
+            if let Err(error) = instance.do_step(t, h) {
+                return Err(step_failure(instance, error));
             }
         }
         self.k += 1;
@@ -869,6 +866,35 @@ impl Simulation {
     }
 }
 
+/// The error of a failed `fmi2DoStep`; a discarded step names the FMU's last
+/// successful time. Off the path of every step.
+#[cold]
+#[inline(never)]
+fn step_failure(instance: &mut Instance, mut error: Error) -> Error {
+    if let Error::Fmi {
+        status: Status::Discard,
+        message,
+        ..
+    } = &mut error
+        && let Some(last) = instance.last_successful_time()
+    {
+        message.push_str(&format!(" (last successful time {last} s)"));
+    }
+    error
+}
+
+/// The error for an output that is not a finite number.
+#[cold]
+#[inline(never)]
+fn non_finite(source: &Instance, slave: &Slave, slot: usize, value: f64, time_ns: u64) -> Error {
+    Error::NonFinite {
+        instance: source.name().to_string(),
+        variable: slave.names[slot].clone(),
+        value,
+        time_ns,
+    }
+}
+
 /// One connection of a type that is not batched: get, check, set, record.
 fn exchange_one(
     instances: &mut [Instance],
@@ -885,12 +911,13 @@ fn exchange_one(
                 let mut v = [0.0];
                 source.get_real(&vr, &mut v)?;
                 if !v[0].is_finite() {
-                    return Err(Error::NonFinite {
-                        instance: source.name().to_string(),
-                        variable: slaves[e.from].names[e.from_slot].clone(),
-                        value: v[0],
+                    return Err(non_finite(
+                        source,
+                        &slaves[e.from],
+                        e.from_slot,
+                        v[0],
                         time_ns,
-                    });
+                    ));
                 }
                 Value::Real(v[0])
             }

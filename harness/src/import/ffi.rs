@@ -555,15 +555,22 @@ impl Instance {
     #[inline]
     fn guard(&self, call: &'static str) -> Result<(), Error> {
         if self.library.is_fatal() {
-            Err(Error::Fmi {
-                instance: self.name.clone(),
-                call,
-                status: Status::Fatal,
-                time_ns: None,
-                message: "not called: an earlier call returned fmi2Fatal".to_string(),
-            })
+            Err(self.refused_after_fatal(call))
         } else {
             Ok(())
+        }
+    }
+
+    /// The error of [`guard`](Self::guard), off the path of every call.
+    #[cold]
+    #[inline(never)]
+    fn refused_after_fatal(&self, call: &'static str) -> Error {
+        Error::Fmi {
+            instance: self.name.clone(),
+            call,
+            status: Status::Fatal,
+            time_ns: None,
+            message: "not called: an earlier call returned fmi2Fatal".to_string(),
         }
     }
 
