@@ -140,9 +140,15 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 #[inline]
 fn finish<M: Fmi2Model>(instance: &Instance<M>, result: crate::Result) -> fmi2Status {
     if let Err(failure) = &result {
-        instance.log_failure(failure);
+        log_failure(instance, failure);
     }
     status_of(result)
+}
+
+#[cold]
+#[inline(never)]
+fn log_failure<M: Fmi2Model>(instance: &Instance<M>, failure: &Failure) {
+    instance.log_failure(failure);
 }
 
 /// Runs `body` on the instance behind `c` after the state-machine check, catching panics.
@@ -168,17 +174,29 @@ unsafe fn call<M: Fmi2Model>(
     }));
     outcome.unwrap_or_else(|payload| {
         // SAFETY: as above; the panicking borrow has ended.
-        let instance = unsafe { &mut *instance };
-        instance.poison();
-        let message = format!(
-            "{}: internal error (a Rust panic, now caught): {}; the instance is unusable until fmi2Reset",
-            function.name(),
-            panic_message(payload.as_ref())
-        );
-        // Logging itself must not unwind either.
-        let _ = catch_unwind(AssertUnwindSafe(|| instance.logger().log(Category::Error, &message)));
-        FMI2_ERROR
+        panicked(unsafe { &mut *instance }, function, payload.as_ref())
     })
+}
+
+/// After a panic inside a call: poisons the instance and logs what happened.
+#[cold]
+#[inline(never)]
+fn panicked<M: Fmi2Model>(
+    instance: &mut Instance<M>,
+    function: Function,
+    payload: &(dyn std::any::Any + Send),
+) -> fmi2Status {
+    instance.poison();
+    let message = format!(
+        "{}: internal error (a Rust panic, now caught): {}; the instance is unusable until fmi2Reset",
+        function.name(),
+        panic_message(payload)
+    );
+    // Logging itself must not unwind either.
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        instance.logger().log(Category::Error, &message)
+    }));
+    FMI2_ERROR
 }
 
 /// Borrows `n` elements at `ptr` as a slice; NULL is allowed only when `n == 0`.
