@@ -624,7 +624,11 @@ impl Simulation {
     fn exchange(&mut self) -> Result<()> {
         let time_ns = self.time_ns();
         for g in &mut self.exchanges {
-            if !g.batched() {
+            if !(g.batched() && batched_exchange(&mut self.instances, &mut self.values, g)?) {
+                // One connection at a time: other types, and a batch that read a
+                // value that is not finite, which this repeats so that the
+                // connections before that one are set and recorded and the error
+                // names it, as without batching.
                 for e in &g.connections {
                     exchange_one(
                         &mut self.instances,
@@ -634,29 +638,6 @@ impl Simulation {
                         time_ns,
                     )?;
                 }
-                continue;
-            }
-            let (from, to) = (g.connections[0].from, g.connections[0].to);
-            let source = &mut self.instances[from];
-            source.get_real(&g.from_vrs, &mut g.buffer)?;
-            if let Some((e, &v)) = g
-                .connections
-                .iter()
-                .zip(&g.buffer)
-                .find(|(_, v)| !v.is_finite())
-            {
-                return Err(non_finite(
-                    source,
-                    &self.slaves[from],
-                    e.from_slot,
-                    v,
-                    time_ns,
-                ));
-            }
-            self.instances[to].set_real(&g.to_vrs, &g.buffer)?;
-            for (e, &v) in g.connections.iter().zip(&g.buffer) {
-                self.values[from][e.from_slot] = Value::Real(v);
-                self.values[to][e.to_slot] = Value::Real(v);
             }
         }
         Ok(())
@@ -864,6 +845,32 @@ impl Simulation {
             None => Ok(end),
         }
     }
+}
+
+/// A Real [`ExchangeGroup`] in one `fmi2GetReal` and one `fmi2SetReal`.
+///
+/// Returns `Ok(false)`, having set and recorded nothing, when a value read is not
+/// finite: the caller then repeats the group connection by connection. A failed
+/// call is its error (with the FMU's message); the group's values are then not
+/// recorded, and which of a failed `fmi2SetReal`'s values the FMU kept is up to it,
+/// as the standard leaves it.
+#[inline]
+fn batched_exchange(
+    instances: &mut [Instance],
+    values: &mut [Vec<Value>],
+    g: &mut ExchangeGroup,
+) -> Result<bool> {
+    let (from, to) = (g.connections[0].from, g.connections[0].to);
+    instances[from].get_real(&g.from_vrs, &mut g.buffer)?;
+    if !g.buffer.iter().all(|v| v.is_finite()) {
+        return Ok(false);
+    }
+    instances[to].set_real(&g.to_vrs, &g.buffer)?;
+    for (e, &v) in g.connections.iter().zip(&g.buffer) {
+        values[from][e.from_slot] = Value::Real(v);
+        values[to][e.to_slot] = Value::Real(v);
+    }
+    Ok(true)
 }
 
 /// The error of a failed `fmi2DoStep`; a discarded step names the FMU's last

@@ -6,7 +6,7 @@
 //! crate: the 1-D boundaries of every configuration and of every candidate of the
 //! discrepancy study, the 2-D region-of-attraction grids, and the recorded runs of
 //! the figures. [`Report::write`] puts the result in a directory, and
-//! [`Report::differences`] compares it with one, byte for byte.
+//! [`Report::differences`] compares it with one, byte for byte (PNGs pixel for pixel).
 //!
 //! The output is deterministic: runs are independent and collected in order (rayon
 //! changes only the speed), the boundary search does not depend on the number of
@@ -259,7 +259,7 @@ impl Report {
     pub fn differences(&self, dir: &Path) -> Result<Vec<String>> {
         let mut out = Vec::new();
         let mut compare = |path: PathBuf, expected: &[u8]| match std::fs::read(&path) {
-            Ok(bytes) if bytes == expected => {}
+            Ok(bytes) if same_contents(&path, &bytes, expected) => {}
             Ok(_) => out.push(format!("{} differs", path.display())),
             Err(_) => out.push(format!("{} is missing", path.display())),
         };
@@ -282,6 +282,36 @@ impl Report {
         }
         Ok(out)
     }
+}
+
+/// Whether two versions of the report file `path` say the same: the same bytes, or
+/// for a PNG the same size and pixels (so that another version of the PNG encoder
+/// does not make an unchanged picture stale).
+pub fn same_contents(path: &Path, a: &[u8], b: &[u8]) -> bool {
+    if a == b {
+        return true;
+    }
+    if path.extension().is_some_and(|e| e == "png") {
+        return matches!((decode_png(a), decode_png(b)), (Some(x), Some(y)) if x == y);
+    }
+    false
+}
+
+/// A PNG's width, height, colour type, bit depth and pixels, if it decodes.
+fn decode_png(bytes: &[u8]) -> Option<(u32, u32, png::ColorType, png::BitDepth, Vec<u8>)> {
+    let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))
+        .read_info()
+        .ok()?;
+    let mut pixels = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut pixels).ok()?;
+    pixels.truncate(info.buffer_size());
+    Some((
+        info.width,
+        info.height,
+        info.color_type,
+        info.bit_depth,
+        pixels,
+    ))
 }
 
 /// The `*.svg` and `*.png` file names in `dir`, sorted.
@@ -473,4 +503,36 @@ pub fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .parent()
         .map_or_else(|| PathBuf::from("."), Path::to_path_buf)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn png(pixels: &[u8], compression: png::Compression) -> Vec<u8> {
+        let mut out = Vec::new();
+        let mut encoder = png::Encoder::new(&mut out, 2, 1);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        encoder.set_compression(compression);
+        let mut writer = encoder.write_header().unwrap();
+        writer.write_image_data(pixels).unwrap();
+        writer.finish().unwrap();
+        out
+    }
+
+    #[test]
+    fn pngs_compare_by_pixels_other_files_by_bytes() {
+        let pixels = [255, 0, 0, 0, 0, 255];
+        let fast = png(&pixels, png::Compression::Fast);
+        let best = png(&pixels, png::Compression::Best);
+        let other = png(&[255, 0, 0, 0, 0, 254], png::Compression::Best);
+        let (a_png, a_svg) = (Path::new("a.png"), Path::new("a.svg"));
+        assert_ne!(fast, best, "the two encodings should differ in bytes");
+        assert!(same_contents(a_png, &fast, &best));
+        assert!(!same_contents(a_png, &best, &other));
+        assert!(!same_contents(a_png, &best, b"not a png"));
+        assert!(!same_contents(a_svg, &fast, &best));
+        assert!(same_contents(a_svg, b"<svg/>", b"<svg/>"));
+    }
 }

@@ -2,8 +2,9 @@
 //!
 //! Regenerates the whole report through the packaged FMUs (`cargo xtask fmus` puts
 //! them in `target/fmu/`) into a temporary directory and compares `REPORT.md` and
-//! every figure, byte for byte, with `report/` in the workspace. When it fails,
-//! `cargo xtask reproduce` brings the committed files up to date.
+//! every figure with `report/` in the workspace, byte for byte (PNGs pixel for
+//! pixel). When it fails, `cargo xtask reproduce` brings the committed files up to
+//! date.
 
 use std::path::Path;
 
@@ -44,7 +45,7 @@ fn committed_report_is_up_to_date() {
     for file in &files {
         let new = std::fs::read(fresh.path().join(file)).unwrap();
         match std::fs::read(committed.join(file)) {
-            Ok(old) if old == new => {}
+            Ok(old) if report::same_contents(Path::new(file), &old, &new) => {}
             Ok(_) => stale.push(format!("{file} differs")),
             Err(_) => stale.push(format!("{file} is missing")),
         }

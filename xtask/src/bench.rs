@@ -122,14 +122,14 @@ pub fn bench(options: &Options) -> Result {
         .collect::<Result<Vec<_>>>();
     let _ = std::fs::remove_dir_all(&out_dir);
     let children = children?;
-    let grid = grid_sweeps(&cosim, &root, options.grid_rounds)?;
     let load_after = load_average();
 
     let figures = Figures::read(&reports, &fmpys)?;
     check_fmpy_trajectory(&figures)?;
     print_table(options, &figures, &children, (load_before, load_after));
-    if let Some(grid) = &grid {
-        print_grid(grid);
+    // Last, so that a failing sweep cannot take the figures above with it.
+    if let Some(grid) = grid_sweeps(&cosim, &root, options.grid_rounds)? {
+        print_grid(&grid, load_average());
     }
     Ok(())
 }
@@ -201,12 +201,13 @@ fn grid_sweeps(cosim: &Path, root: &Path, rounds: usize) -> Result<Option<GridTi
     result
 }
 
-fn print_grid(g: &GridTimes) {
+fn print_grid(g: &GridTimes, load_after: Option<f64>) {
     println!();
     println!(
-        "region-of-attraction grid: cosim {} --threads N (100 x 100 = 10 000 runs of 10 s through both FMUs), child process wall time, {} rounds",
+        "region-of-attraction grid: cosim {} --threads N (100 x 100 = 10 000 runs of 10 s through both FMUs), child process wall time, {} rounds; 1-min load average {} after",
         GRID_ARGS.join(" "),
-        g.rounds
+        g.rounds,
+        load_after.map_or_else(|| "?".to_string(), |l| format!("{l:.2}"))
     );
     println!(
         "{:<58} {:>10} {:>10} {:>9}  verdict",
