@@ -14,6 +14,7 @@ use plotters::style::{FontStyle, register_font};
 
 use harness::sweep::{GridMap, Law, Verdict};
 
+use crate::markdown::fixed;
 use crate::study::Trajectory;
 use crate::{Error, Result};
 
@@ -146,20 +147,6 @@ fn decimals(width: f64) -> usize {
     }
 }
 
-/// A tick label: fixed decimals, no minus sign on zero.
-fn tick(v: f64, decimals: usize) -> String {
-    let text = format!("{v:.decimals$}");
-    if text
-        .trim_start_matches('-')
-        .chars()
-        .all(|c| c == '0' || c == '.')
-    {
-        text.trim_start_matches('-').to_string()
-    } else {
-        text
-    }
-}
-
 /// The end of a run that did not succeed, for the marker: time and text.
 fn failure_note(trajectory: &Trajectory) -> Option<(f64, String)> {
     let o = &trajectory.outcome;
@@ -223,8 +210,8 @@ impl Draw for ThetaFigure<'_> {
             .configure_mesh()
             .x_desc("time t [s]")
             .y_desc("pendulum angle θ [rad]")
-            .x_label_formatter(&|v| tick(*v, 1))
-            .y_label_formatter(&|v| tick(*v, d))
+            .x_label_formatter(&|v| fixed(*v, 1))
+            .y_label_formatter(&|v| fixed(*v, d))
             .label_style((FONT, 14))
             .axis_desc_style((FONT, 16))
             .light_line_style(RGBColor(235, 235, 235))
@@ -314,8 +301,8 @@ fn panel<DB: DrawingBackend>(
     chart
         .configure_mesh()
         .y_desc(label)
-        .x_label_formatter(&|v| tick(*v, 1))
-        .y_label_formatter(&|v| tick(*v, d))
+        .x_label_formatter(&|v| fixed(*v, 1))
+        .y_label_formatter(&|v| fixed(*v, d))
         .x_desc(x_desc.unwrap_or(""))
         .label_style((FONT, 13))
         .axis_desc_style((FONT, 14))
@@ -445,8 +432,8 @@ impl Draw for RoaMap<'_> {
             .disable_mesh()
             .x_desc("initial angle θ0 [rad]")
             .y_desc("initial rate dθ/dt(0) [rad/s]")
-            .x_label_formatter(&|v| tick(*v, 1))
-            .y_label_formatter(&|v| tick(*v, 1))
+            .x_label_formatter(&|v| fixed(*v, 1))
+            .y_label_formatter(&|v| fixed(*v, 1))
             .label_style((FONT, 14))
             .axis_desc_style((FONT, 16))
             .draw()

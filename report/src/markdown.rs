@@ -18,8 +18,9 @@ use crate::{
     Figure, MAIN_SCAN_STEP, RESOLUTION, Report, Result, Results, STUDY_SCAN_STEP, figures,
 };
 
-/// `v` with `d` decimals, without a minus sign on zero.
-fn fixed(v: f64, d: usize) -> String {
+/// `v` with `d` decimals, without a minus sign on zero (table values and the
+/// figures' tick labels).
+pub(crate) fn fixed(v: f64, d: usize) -> String {
     let text = format!("{v:.d$}");
     if text
         .trim_start_matches('-')
