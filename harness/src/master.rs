@@ -755,8 +755,20 @@ impl Simulation {
     /// the observers have been told ([`EndReason::Failed`]) and finished by then, so an
     /// MCAP file is complete and readable up to the point of failure.
     pub fn run(&mut self, observers: &mut [&mut dyn Observer]) -> Result<RunEnd> {
+        self.run_after(observers, |_| Ok(()))
+    }
+
+    /// [`start`](Self::start), then `prepare`, then the points to the stop time (or a
+    /// stop request), and [`finish`](Self::finish) whatever happened: the body of
+    /// [`run`](Self::run) and of resuming from saved states.
+    fn run_after(
+        &mut self,
+        observers: &mut [&mut dyn Observer],
+        prepare: impl FnOnce(&mut Self) -> Result<()>,
+    ) -> Result<RunEnd> {
         let outcome = self
             .start(observers)
+            .and_then(|()| prepare(self))
             .and_then(|()| self.run_loop(observers));
         let reason = match &outcome {
             Ok(reason) => reason.clone(),

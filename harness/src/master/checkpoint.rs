@@ -5,7 +5,7 @@
 
 use super::{Simulation, at_time};
 use crate::error::{Error, Result};
-use crate::observer::{EndReason, Observer, RunEnd};
+use crate::observer::{Observer, RunEnd};
 use crate::state_file::{InstanceState, SavedStates};
 
 /// What [`Simulation::save_states_at`] asked for, and what was saved.
@@ -186,17 +186,7 @@ impl Simulation {
                 crate::time::format_seconds(saved.time_ns)
             ),
         );
-        let outcome = self
-            .start(observers)
-            .and_then(|()| self.restore(saved))
-            .and_then(|()| self.run_loop(observers));
-        let reason = match &outcome {
-            Ok(reason) => reason.clone(),
-            Err(e) => EndReason::Failed(e.to_string()),
-        };
-        let finished = self.finish(observers, reason);
-        outcome?;
-        finished
+        self.run_after(observers, |simulation| simulation.restore(saved))
     }
 
     /// Restores every instance's state and moves to the saved point.
