@@ -118,6 +118,21 @@ pub struct fmi2EventInfo {
     pub nextEventTime: fmi2Real,
 }
 
+impl fmi2EventInfo {
+    /// Every field set to a value no FMU writes (booleans -1, time NaN), so that a
+    /// test sees which fields a call filled in.
+    pub fn unset() -> fmi2EventInfo {
+        fmi2EventInfo {
+            newDiscreteStatesNeeded: -1,
+            terminateSimulation: -1,
+            nominalsOfContinuousStatesChanged: -1,
+            valuesOfContinuousStatesChanged: -1,
+            nextEventTimeDefined: -1,
+            nextEventTime: f64::NAN,
+        }
+    }
+}
+
 // ---------------------------------------------------------------------------------------
 // The 44 functions
 // ---------------------------------------------------------------------------------------
@@ -1456,14 +1471,7 @@ impl<'a> Instance<'a> {
     }
 
     pub fn new_discrete_states(&self) -> (fmi2Status, fmi2EventInfo) {
-        let mut info = fmi2EventInfo {
-            newDiscreteStatesNeeded: -1,
-            terminateSimulation: -1,
-            nominalsOfContinuousStatesChanged: -1,
-            valuesOfContinuousStatesChanged: -1,
-            nextEventTimeDefined: -1,
-            nextEventTime: f64::NAN,
-        };
+        let mut info = fmi2EventInfo::unset();
         // SAFETY: `info` is writable.
         let status = unsafe { (self.api.fmi2NewDiscreteStates)(self.c, &mut info) };
         (status, info)

@@ -1853,14 +1853,7 @@ fn execute(
             Op::EnterEventMode => (api.fmi2EnterEventMode)(c),
             Op::EnterContinuousTimeMode => (api.fmi2EnterContinuousTimeMode)(c),
             Op::NewDiscreteStates { null } => {
-                let mut info = fmi2EventInfo {
-                    newDiscreteStatesNeeded: -1,
-                    terminateSimulation: -1,
-                    nominalsOfContinuousStatesChanged: -1,
-                    valuesOfContinuousStatesChanged: -1,
-                    nextEventTimeDefined: -1,
-                    nextEventTime: f64::NAN,
-                };
+                let mut info = fmi2EventInfo::unset();
                 let status =
                     (api.fmi2NewDiscreteStates)(c, if *null { null_mut() } else { &mut info });
                 values = [
