@@ -95,21 +95,29 @@ pub struct Timing {
 impl Timing {
     /// The median and minimum of `samples` (NaN when there are none).
     pub fn of(samples: &[Duration]) -> Timing {
-        let mut s = seconds(samples);
-        s.sort_by(f64::total_cmp);
-        let n = s.len();
-        let median_s = if n == 0 {
-            f64::NAN
-        } else if n % 2 == 1 {
-            s[n / 2]
-        } else {
-            (s[n / 2 - 1] + s[n / 2]) / 2.0
-        };
+        Timing::of_seconds(seconds(samples))
+    }
+
+    /// The median and minimum of `samples`, seconds (NaN when there are none).
+    pub fn of_seconds(mut samples: Vec<f64>) -> Timing {
+        samples.sort_by(f64::total_cmp);
         Timing {
-            median_s,
-            min_s: s.first().copied().unwrap_or(f64::NAN),
-            runs: n,
+            median_s: median(&samples),
+            min_s: samples.first().copied().unwrap_or(f64::NAN),
+            runs: samples.len(),
         }
+    }
+}
+
+/// The median of `sorted` (ascending), NaN when it is empty.
+pub fn median(sorted: &[f64]) -> f64 {
+    let n = sorted.len();
+    if n == 0 {
+        f64::NAN
+    } else if n % 2 == 1 {
+        sorted[n / 2]
+    } else {
+        (sorted[n / 2 - 1] + sorted[n / 2]) / 2.0
     }
 }
 

@@ -23,13 +23,14 @@
 //!
 //! The `unsafe` FFI of xtask (`wait4`, `getrusage`) is in this module.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
+use harness::bench::{Timing, format_duration, format_percent, verdict};
 use serde_json::Value;
 
-use super::{Result, cargo, package_fmus, python_venv, workspace_root};
+use super::{Result, build_cosim, package_fmus, python_venv, workspace_root};
 
 /// Targets, as in the README.
 const FMI_OVER_DIRECT: f64 = 1.2;
@@ -192,8 +193,8 @@ fn grid_sweeps(cosim: &Path, root: &Path, rounds: usize) -> Result<Option<GridTi
         }
         let [one, two] = walls;
         Ok(Some(GridTimes {
-            one_thread: Timing::of(one),
-            two_threads: Timing::of(two),
+            one_thread: Timing::of_seconds(one),
+            two_threads: Timing::of_seconds(two),
             rounds,
         }))
     })();
@@ -217,23 +218,23 @@ fn print_grid(g: &GridTimes, load_after: Option<f64>) {
         println!(
             "{:<58} {:>10} {:>10} {:>9}  {}",
             format!("{label}: wall time (runs/s)"),
-            format!("{:.2} s ({:.0})", t.median, GRID_RUNS / t.median),
-            format!("{:.2} s ({:.0})", t.min, GRID_RUNS / t.min),
+            format!("{:.2} s ({:.0})", t.median_s, GRID_RUNS / t.median_s),
+            format!("{:.2} s ({:.0})", t.min_s, GRID_RUNS / t.min_s),
             if label == "2 threads" {
                 format!("<= {GRID_WALL_S:.0} s")
             } else {
                 String::new()
             },
             if label == "2 threads" {
-                verdict(t.median <= GRID_WALL_S)
+                verdict(t.median_s <= GRID_WALL_S)
             } else {
                 ""
             }
         );
     }
     let (median, min) = (
-        g.one_thread.median / g.two_threads.median,
-        g.one_thread.min / g.two_threads.min,
+        g.one_thread.median_s / g.two_threads.median_s,
+        g.one_thread.min_s / g.two_threads.min_s,
     );
     println!(
         "{:<58} {:>10} {:>10} {:>9}  {}",
@@ -275,33 +276,6 @@ pub fn peak_rss_helper(command: &[String]) -> Result {
         })
     );
     Ok(())
-}
-
-/// Builds `cosim` in release mode and returns the path of the executable.
-fn build_cosim() -> Result<PathBuf> {
-    eprintln!("==> building cosim (release)");
-    let output = cargo()
-        .args([
-            "build",
-            "--release",
-            "--package",
-            "harness",
-            "--bin",
-            "cosim",
-            "--message-format=json-render-diagnostics",
-        ])
-        .stderr(Stdio::inherit())
-        .output()
-        .map_err(|e| format!("cannot start cargo: {e}"))?;
-    if !output.status.success() {
-        return Err(format!("building cosim failed ({})", output.status));
-    }
-    String::from_utf8_lossy(&output.stdout)
-        .lines()
-        .filter_map(|line| serde_json::from_str::<Value>(line).ok())
-        .filter(|m| m["reason"] == "compiler-artifact" && m["target"]["name"] == "cosim")
-        .find_map(|m| m["executable"].as_str().map(PathBuf::from))
-        .ok_or_else(|| "cargo built no cosim executable".to_string())
 }
 
 /// Runs `cmd` with stderr shown and parses its stdout as one JSON value.
@@ -433,23 +407,6 @@ fn load_average() -> Option<f64> {
         .ok()
 }
 
-/// A (median, minimum) pair in seconds.
-#[derive(Clone, Copy)]
-struct Timing {
-    median: f64,
-    min: f64,
-}
-
-impl Timing {
-    fn of(mut samples: Vec<f64>) -> Timing {
-        samples.sort_by(f64::total_cmp);
-        Timing {
-            median: median(&samples),
-            min: samples.first().copied().unwrap_or(f64::NAN),
-        }
-    }
-}
-
 /// The numbers the table needs, pooled from the rounds' JSON reports.
 struct Figures {
     points: u64,
@@ -513,7 +470,7 @@ fn pooled(values: &[Value], path: &str) -> Result<Timing> {
             );
         }
     }
-    Ok(Timing::of(samples))
+    Ok(Timing::of_seconds(samples))
 }
 
 impl Figures {
@@ -561,23 +518,6 @@ fn check_fmpy_trajectory(f: &Figures) -> Result {
     }
 }
 
-fn ms(seconds: f64) -> String {
-    let ms = seconds * 1e3;
-    if ms < 10.0 {
-        format!("{ms:.3} ms")
-    } else {
-        format!("{ms:.1} ms")
-    }
-}
-
-fn percent(fraction: f64) -> String {
-    format!("{:+.1}%", fraction * 100.0)
-}
-
-fn verdict(pass: bool) -> &'static str {
-    if pass { "PASS" } else { "FAIL" }
-}
-
 fn print_table(
     options: &Options,
     f: &Figures,
@@ -605,7 +545,7 @@ fn print_table(
     );
     println!();
 
-    let cosim_wall = Timing::of(children.iter().map(|c| c.wall.as_secs_f64()).collect());
+    let cosim_wall = Timing::of_seconds(children.iter().map(|c| c.wall.as_secs_f64()).collect());
     println!("{:<58} {:>10} {:>10}", "time per 10 s run", "median", "min");
     for (label, t) in [
         (
@@ -626,11 +566,15 @@ fn print_table(
         ("whole run + MCAP file", f.whole_run_mcap),
         ("`cosim run` child process (default scenario)", cosim_wall),
     ] {
-        println!("{label:<58} {:>10} {:>10}", ms(t.median), ms(t.min));
+        println!(
+            "{label:<58} {:>10} {:>10}",
+            format_duration(t.median_s),
+            format_duration(t.min_s)
+        );
     }
     println!();
 
-    let ratio = |a: Timing, b: Timing| (a.median / b.median, a.min / b.min);
+    let ratio = |a: Timing, b: Timing| (a.median_s / b.median_s, a.min_s / b.min_s);
     println!(
         "{:<58} {:>10} {:>10} {:>9}  verdict",
         "figure", "medians", "minima", "target"
@@ -662,8 +606,8 @@ fn print_table(
     ] {
         println!(
             "{label:<58} {:>10} {:>10} {:>9}  {}",
-            percent(median - 1.0),
-            percent(min - 1.0),
+            format_percent(median - 1.0),
+            format_percent(min - 1.0),
             format!("<= {:.0}%", MCAP_OVERHEAD * 100.0),
             verdict(median - 1.0 <= MCAP_OVERHEAD)
         );
@@ -715,14 +659,5 @@ fn print_table(
                 ""
             }
         );
-    }
-}
-
-fn median(sorted: &[f64]) -> f64 {
-    let n = sorted.len();
-    match n {
-        0 => f64::NAN,
-        _ if n % 2 == 1 => sorted[n / 2],
-        _ => (sorted[n / 2 - 1] + sorted[n / 2]) / 2.0,
     }
 }

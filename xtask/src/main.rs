@@ -229,6 +229,33 @@ fn build_fmu_artifacts() -> Result<Vec<(PathBuf, PathBuf)>> {
         .collect()
 }
 
+/// Builds `cosim` in release mode and returns the path of the executable.
+fn build_cosim() -> Result<PathBuf> {
+    eprintln!("==> building cosim (release)");
+    let output = cargo()
+        .args([
+            "build",
+            "--release",
+            "--package",
+            "harness",
+            "--bin",
+            "cosim",
+            "--message-format=json-render-diagnostics",
+        ])
+        .stderr(Stdio::inherit())
+        .output()
+        .map_err(|e| format!("cannot start cargo: {e}"))?;
+    if !output.status.success() {
+        return Err(format!("building cosim failed ({})", output.status));
+    }
+    String::from_utf8_lossy(&output.stdout)
+        .lines()
+        .filter_map(|line| serde_json::from_str::<serde_json::Value>(line).ok())
+        .filter(|m| m["reason"] == "compiler-artifact" && m["target"]["name"] == "cosim")
+        .find_map(|m| m["executable"].as_str().map(PathBuf::from))
+        .ok_or_else(|| "cargo built no cosim executable".to_string())
+}
+
 /// Builds and packages both FMUs; returns the paths of the `.fmu` files.
 fn package_fmus() -> Result<Vec<PathBuf>> {
     let artifacts = build_fmu_artifacts()?;
@@ -393,17 +420,8 @@ fn run_all_tests() -> Result {
     let python = python_venv()?;
     package_fmus()?;
     run(cargo().args(["test", "--workspace"]), "cargo test")?;
-    run(
-        cargo().args([
-            "build",
-            "--release",
-            "--package",
-            "harness",
-            "--bin",
-            "cosim",
-        ]),
-        "building cosim for the Python tests",
-    )?;
+    // The Python tests run target/release/cosim.
+    build_cosim()?;
     run(
         Command::new(&python)
             .args(["-m", "pytest", "-q"])
