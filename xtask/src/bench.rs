@@ -27,7 +27,7 @@ use std::path::Path;
 use std::process::{Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
-use harness::bench::{Timing, format_duration, format_percent, verdict};
+use harness::bench::{Timing, format_duration, format_percent, median, verdict};
 use serde_json::Value;
 
 use super::{Result, build_cosim, package_fmus, python_venv, workspace_root};
@@ -139,12 +139,17 @@ pub fn bench(options: &Options) -> Result {
 struct GridTimes {
     one_thread: Timing,
     two_threads: Timing,
+    /// 1-thread wall time over 2-thread wall time, one per round, ascending.
+    round_speedups: Vec<f64>,
     rounds: usize,
 }
 
-/// Runs the grid sweep `rounds` times with 1 thread and with 2, alternating, as
-/// `cosim sweep` child processes timed from spawn to exit (loading the FMUs
-/// included). Fails if the two thread counts write different results.
+/// Runs the grid sweep `rounds` times with 1 thread and with 2 as `cosim sweep`
+/// child processes timed from spawn to exit (loading the FMUs included). Each round
+/// runs both back to back, in alternating order (1 then 2, then 2 then 1, ...), so
+/// that a drift in the shared machine's speed over the minutes of the benchmark
+/// falls on both alike; the speed-up is taken within each round. Fails if the two
+/// thread counts write different results.
 fn grid_sweeps(cosim: &Path, root: &Path, rounds: usize) -> Result<Option<GridTimes>> {
     if rounds == 0 {
         return Ok(None);
@@ -155,7 +160,9 @@ fn grid_sweeps(cosim: &Path, root: &Path, rounds: usize) -> Result<Option<GridTi
     let result = (|| {
         let mut walls = [Vec::new(), Vec::new()];
         for round in 1..=rounds {
-            for (i, threads) in [1, 2].into_iter().enumerate() {
+            let order: [usize; 2] = if round % 2 == 1 { [1, 2] } else { [2, 1] };
+            for threads in order {
+                let i = threads - 1;
                 eprintln!(
                     "==> round {round}/{rounds}: cosim {} --threads {threads}",
                     GRID_ARGS.join(" ")
@@ -192,9 +199,12 @@ fn grid_sweeps(cosim: &Path, root: &Path, rounds: usize) -> Result<Option<GridTi
             }
         }
         let [one, two] = walls;
+        let mut round_speedups: Vec<f64> = one.iter().zip(&two).map(|(a, b)| a / b).collect();
+        round_speedups.sort_by(f64::total_cmp);
         Ok(Some(GridTimes {
             one_thread: Timing::of_seconds(one),
             two_threads: Timing::of_seconds(two),
+            round_speedups,
             rounds,
         }))
     })();
@@ -232,17 +242,25 @@ fn print_grid(g: &GridTimes, load_after: Option<f64>) {
             }
         );
     }
-    let (median, min) = (
-        g.one_thread.median_s / g.two_threads.median_s,
-        g.one_thread.min_s / g.two_threads.min_s,
+    println!(
+        "{:<58} {:>10} {:>10} {:>9}",
+        "speed-up, 2 threads over 1, from those medians (minima)",
+        format!("{:.2}x", g.one_thread.median_s / g.two_threads.median_s),
+        format!("{:.2}x", g.one_thread.min_s / g.two_threads.min_s),
+        "",
+    );
+    let paired = median(&g.round_speedups);
+    let (lowest, highest) = (
+        g.round_speedups.first().copied().unwrap_or(f64::NAN),
+        g.round_speedups.last().copied().unwrap_or(f64::NAN),
     );
     println!(
         "{:<58} {:>10} {:>10} {:>9}  {}",
-        "speed-up, 2 threads over 1",
-        format!("{median:.2}x"),
-        format!("{min:.2}x"),
+        "speed-up within each round: median (range)",
+        format!("{paired:.2}x"),
+        format!("{lowest:.2}-{highest:.2}x"),
         format!(">= {GRID_SPEEDUP:.1}x"),
-        verdict(median >= GRID_SPEEDUP)
+        verdict(paired >= GRID_SPEEDUP)
     );
 }
 

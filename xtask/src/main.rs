@@ -69,7 +69,7 @@ enum Task {
         cosim_runs: usize,
         /// Rounds of the 100 x 100 region-of-attraction grid, each with 1 and with 2
         /// threads (0 skips it).
-        #[arg(long, default_value_t = 2)]
+        #[arg(long, default_value_t = 3)]
         grid_rounds: usize,
         /// Helper mode, used by the benchmark itself: run COMMAND as a child and print
         /// its peak memory as JSON.
