@@ -262,18 +262,16 @@ impl<M: Fmi2Model> Instance<M> {
         }
     }
 
-    /// Whether `var` may be set in the current state: the quick test that
+    /// Whether a variable that has a setter may be set now, given whether the
+    /// instance is before `fmi2ExitInitializationMode` (`early`): the quick test that
     /// [`check_settable`](Self::check_settable) explains when it fails.
     #[inline(always)]
-    fn settable_now(&self, var: &ScalarVariable<M>) -> bool {
-        if !var.kind.is_settable() || var.variability == Variability::Constant {
-            return false;
-        }
-        matches!(
-            self.state,
-            ModelState::Instantiated | ModelState::InitializationMode
-        ) || var.causality == Causality::Input
-            || (var.causality == Causality::Parameter && var.variability == Variability::Tunable)
+    fn settable_in(var: &ScalarVariable<M>, early: bool) -> bool {
+        var.variability != Variability::Constant
+            && (early
+                || var.causality == Causality::Input
+                || (var.causality == Causality::Parameter
+                    && var.variability == Variability::Tunable))
     }
 
     /// Why `vr` cannot be set now, off the fast path.
@@ -383,9 +381,15 @@ impl<M: Fmi2Model> Instance<M> {
         setter: impl Fn(&ScalarVariable<M>) -> Option<fn(&mut M, T)>,
     ) -> Result {
         let variables = M::variables();
+        let early = matches!(
+            self.state,
+            ModelState::Instantiated | ModelState::InitializationMode
+        );
         for (&vr, &v) in vrs.iter().zip(values) {
+            // A setter of type T means the variable has the type asked for and the
+            // table lets the importer set it.
             match variables.get(vr as usize) {
-                Some(var) if var.kind.var_type() == ty && self.settable_now(var) => {
+                Some(var) if setter(var).is_some() && Self::settable_in(var, early) => {
                     check(var, vr, v)?
                 }
                 _ => return Err(self.set_failure(vr, ty, function)),
@@ -467,30 +471,23 @@ impl<M: Fmi2Model> Instance<M> {
 
     /// `fmi2DoStep`.
     pub fn do_step(&mut self, t: f64, h: f64) -> Result {
-        if h.is_nan() || h <= 0.0 || h.is_infinite() {
-            return Err(Failure::error(format!(
-                "fmi2DoStep: communicationStepSize must be a finite number > 0, got {h}"
-            )));
+        // Written as comparisons that are false for NaN, so that the step of every
+        // communication point costs a few instructions; the messages are built off
+        // this path.
+        if !(h > 0.0 && h < f64::INFINITY && t.abs() < f64::INFINITY) {
+            return Err(step_arguments_failure(t, h));
         }
-        if !t.is_finite() {
-            return Err(Failure::error(format!(
-                "fmi2DoStep: currentCommunicationPoint must be finite, got {t}"
-            )));
-        }
-        let scale = t.abs().max(h).max(1.0);
-        if (t - self.time).abs() > TIME_TOLERANCE * scale {
-            return Err(Failure::error(format!(
-                "fmi2DoStep: currentCommunicationPoint {t} is not the instance's time {}",
-                self.time
-            )));
+        // Both are finite here, so a plain comparison is the maximum.
+        let larger = if t.abs() > h { t.abs() } else { h };
+        let scale = if larger > 1.0 { larger } else { 1.0 };
+        let tolerance = TIME_TOLERANCE * scale;
+        if (t - self.time).abs() > tolerance {
+            return Err(step_time_failure(t, self.time));
         }
         if let Some(stop) = self.stop_time
-            && t + h > stop + TIME_TOLERANCE * scale
+            && t + h > stop + tolerance
         {
-            return Err(Failure::error(format!(
-                "fmi2DoStep: the step to {} goes beyond the stopTime {stop} given to fmi2SetupExperiment",
-                t + h
-            )));
+            return Err(step_stop_failure(t + h, stop));
         }
         match self.model.do_step(t, h) {
             Ok(()) => {
@@ -834,6 +831,41 @@ fn non_finite_output(vr: u32, name: &str, v: f64) -> Failure {
 }
 
 #[inline(always)]
+/// The error for a `communicationStepSize` or `currentCommunicationPoint` that
+/// `fmi2DoStep` cannot take.
+#[cold]
+#[inline(never)]
+fn step_arguments_failure(t: f64, h: f64) -> Failure {
+    if h.is_nan() || h <= 0.0 || h.is_infinite() {
+        Failure::error(format!(
+            "fmi2DoStep: communicationStepSize must be a finite number > 0, got {h}"
+        ))
+    } else {
+        Failure::error(format!(
+            "fmi2DoStep: currentCommunicationPoint must be finite, got {t}"
+        ))
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn step_time_failure(t: f64, time: f64) -> Failure {
+    Failure::error(format!(
+        "fmi2DoStep: currentCommunicationPoint {t} is not the instance's time {time}"
+    ))
+}
+
+#[cold]
+#[inline(never)]
+fn step_stop_failure(end: f64, stop: f64) -> Failure {
+    Failure::error(format!(
+        "fmi2DoStep: the step to {end} goes beyond the stopTime {stop} given to fmi2SetupExperiment"
+    ))
+}
+
+/// Checks `min <= v <= max` where the bounds are given. Only the comparisons are on
+/// the path of every set: the message is built in [`out_of_range`].
+#[inline(always)]
 fn check_range<T: PartialOrd + Copy>(
     function: Function,
     name: &str,
@@ -843,31 +875,38 @@ fn check_range<T: PartialOrd + Copy>(
     max: Option<T>,
     show: impl Fn(T) -> String,
 ) -> Result<()> {
-    if let Some(min) = min
-        && v < min
-    {
-        return Err(range_failure(
-            function,
-            name,
-            vr,
-            show(v),
-            "below its minimum",
-            show(min),
-        ));
-    }
-    if let Some(max) = max
-        && v > max
-    {
-        return Err(range_failure(
-            function,
-            name,
-            vr,
-            show(v),
-            "above its maximum",
-            show(max),
-        ));
+    let below = min.is_some_and(|min| v < min);
+    let above = max.is_some_and(|max| v > max);
+    if below || above {
+        return Err(out_of_range(function, name, vr, v, min, max, show));
     }
     Ok(())
+}
+
+/// The error of [`check_range`] for a value outside its bounds.
+#[cold]
+#[inline(never)]
+fn out_of_range<T: PartialOrd + Copy>(
+    function: Function,
+    name: &str,
+    vr: u32,
+    v: T,
+    min: Option<T>,
+    max: Option<T>,
+    show: impl Fn(T) -> String,
+) -> Failure {
+    match (min, max) {
+        (Some(min), _) if v < min => {
+            range_failure(function, name, vr, show(v), "below its minimum", show(min))
+        }
+        (_, Some(max)) => {
+            range_failure(function, name, vr, show(v), "above its maximum", show(max))
+        }
+        _ => Failure::error(format!(
+            "{}: {name} (value reference {vr}) is out of range",
+            function.name()
+        )),
+    }
 }
 
 #[cold]

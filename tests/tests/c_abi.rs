@@ -464,6 +464,21 @@ fn bad_calls_are_rejected_logged_and_change_nothing() {
             &[r.non_negative, "below its minimum"],
         );
         still_instantiated();
+        // Both integers have the range min = 0 (the plant's integrator goes to 3, the
+        // controller's delay to 1000).
+        let integer_max = if id == PLANT { 3 } else { 1000 };
+        for (bad, why) in [
+            (-1, "below its minimum"),
+            (integer_max + 1, "above its maximum"),
+        ] {
+            assert_rejected(
+                &probe,
+                &format!("{} = {bad}", r.integer),
+                probe.set_integer(&[vr(r.integer)], &[bad]),
+                &[r.integer, why, &bad.to_string()],
+            );
+            still_instantiated();
+        }
         assert_rejected(
             &probe,
             "unknown value reference",
