@@ -574,10 +574,23 @@ impl Simulation {
     }
 
     /// Passes the instances' log messages to the observers, stamped `time_ns`.
+    /// Passes the messages the FMUs have logged on to the observers. Checking that
+    /// there are none is on the path of every point; the passing is not.
+    #[inline]
     fn forward_logs(&mut self, observers: &mut [&mut dyn Observer], time_ns: u64) -> Result<()> {
-        if !self.instances.iter().any(Instance::has_log) {
-            return Ok(());
+        if self.instances.iter().any(Instance::has_log) {
+            self.forward_waiting_logs(observers, time_ns)
+        } else {
+            Ok(())
         }
+    }
+
+    #[inline(never)]
+    fn forward_waiting_logs(
+        &mut self,
+        observers: &mut [&mut dyn Observer],
+        time_ns: u64,
+    ) -> Result<()> {
         for (instance, setup) in self.instances.iter().zip(&self.setup.instances) {
             self.logs.clear();
             instance.drain_log(&mut self.logs);
