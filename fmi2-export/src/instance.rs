@@ -830,7 +830,6 @@ fn non_finite_output(vr: u32, name: &str, v: f64) -> Failure {
     ))
 }
 
-#[inline(always)]
 /// The error for a `communicationStepSize` or `currentCommunicationPoint` that
 /// `fmi2DoStep` cannot take.
 #[cold]
