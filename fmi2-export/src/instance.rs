@@ -474,7 +474,7 @@ impl<M: Fmi2Model> Instance<M> {
         // Written as comparisons that are false for NaN, so that the step of every
         // communication point costs a few instructions; the messages are built off
         // this path.
-        if !(h > 0.0 && h < f64::INFINITY && t.abs() < f64::INFINITY) {
+        if !((h > 0.0) & (h <= f64::MAX) & (t.abs() <= f64::MAX)) {
             return Err(step_arguments_failure(t, h));
         }
         // Both are finite here, so a plain comparison is the maximum.
