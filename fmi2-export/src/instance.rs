@@ -862,8 +862,8 @@ fn step_stop_failure(end: f64, stop: f64) -> Failure {
     ))
 }
 
-/// Checks `min <= v <= max` where the bounds are given. Only the comparisons are on
-/// the path of every set: the message is built in [`out_of_range`].
+/// Checks `min <= v <= max` where the bounds are given; the messages are built in
+/// [`range_failure`], off the path of every set.
 #[inline(always)]
 fn check_range<T: PartialOrd + Copy>(
     function: Function,
@@ -874,38 +874,31 @@ fn check_range<T: PartialOrd + Copy>(
     max: Option<T>,
     show: impl Fn(T) -> String,
 ) -> Result<()> {
-    let below = min.is_some_and(|min| v < min);
-    let above = max.is_some_and(|max| v > max);
-    if below || above {
-        return Err(out_of_range(function, name, vr, v, min, max, show));
+    if let Some(min) = min
+        && v < min
+    {
+        return Err(range_failure(
+            function,
+            name,
+            vr,
+            show(v),
+            "below its minimum",
+            show(min),
+        ));
+    }
+    if let Some(max) = max
+        && v > max
+    {
+        return Err(range_failure(
+            function,
+            name,
+            vr,
+            show(v),
+            "above its maximum",
+            show(max),
+        ));
     }
     Ok(())
-}
-
-/// The error of [`check_range`] for a value outside its bounds.
-#[cold]
-#[inline(never)]
-fn out_of_range<T: PartialOrd + Copy>(
-    function: Function,
-    name: &str,
-    vr: u32,
-    v: T,
-    min: Option<T>,
-    max: Option<T>,
-    show: impl Fn(T) -> String,
-) -> Failure {
-    match (min, max) {
-        (Some(min), _) if v < min => {
-            range_failure(function, name, vr, show(v), "below its minimum", show(min))
-        }
-        (_, Some(max)) => {
-            range_failure(function, name, vr, show(v), "above its maximum", show(max))
-        }
-        _ => Failure::error(format!(
-            "{}: {name} (value reference {vr}) is out of range",
-            function.name()
-        )),
-    }
 }
 
 #[cold]
