@@ -24,6 +24,14 @@
 //! "MCAP adds" is a run with the log over the same run without it, minus one: for
 //! the loop (FMI + MCAP over FMI) and for the whole run (with the file over without).
 //!
+//! Interleaved, each FMI run follows whole runs that unzip, write and delete files,
+//! which leave the caches and branch predictors cold for the next run's
+//! instantiation. So direct and FMI are also timed **back to back**, after the
+//! interleaved rounds: each in blocks of [`BACK_TO_BACK_BLOCK`] consecutive runs
+//! (the first of each block untimed), the blocks of the two alternating, as a
+//! benchmark harness that repeats one function would time them. Both are held
+//! against the FMI target; the difference between them is the cold start.
+//!
 //! [`run`] fails instead of reporting if the direct loop departs from the FMU run's
 //! trajectory by more than [`TRAJECTORY_TOLERANCE`] (it is checked before timing),
 //! or if any run writes MCAP bytes that differ from the first run's.
@@ -47,6 +55,9 @@ use crate::time::to_seconds;
 
 /// The initial angle of the built-in scenario (`start = { theta0 = 1.0 }`), rad.
 pub const DEFAULT_THETA0: f64 = 1.0;
+
+/// Timed runs in a row of one way in the back-to-back measurement.
+pub const BACK_TO_BACK_BLOCK: usize = 10;
 
 /// Largest difference allowed between the direct and the FMU trajectory.
 pub const TRAJECTORY_TOLERANCE: f64 = 1e-12;
@@ -163,6 +174,10 @@ pub struct BenchReport {
     pub whole_run: Timing,
     /// Load both FMUs, run, free, with an MCAP file.
     pub whole_run_mcap: Timing,
+    /// `direct`, back to back (see the [module documentation](self)).
+    pub direct_back_to_back: Timing,
+    /// `fmi`, back to back.
+    pub fmi_back_to_back: Timing,
     /// Size of the MCAP of one run, bytes.
     pub mcap_bytes: usize,
     /// Whether every run wrote the same MCAP bytes.
@@ -189,6 +204,10 @@ pub struct Samples {
     pub whole_run: Vec<f64>,
     /// See [`BenchReport::whole_run_mcap`].
     pub whole_run_mcap: Vec<f64>,
+    /// See [`BenchReport::direct_back_to_back`].
+    pub direct_back_to_back: Vec<f64>,
+    /// See [`BenchReport::fmi_back_to_back`].
+    pub fmi_back_to_back: Vec<f64>,
 }
 
 /// A ratio of medians and the ratio of minima.
@@ -221,6 +240,11 @@ impl BenchReport {
         Ratio::of(self.fmi_stepping, self.direct)
     }
 
+    /// [`fmi_over_direct`](Self::fmi_over_direct), both timed back to back.
+    pub fn fmi_over_direct_back_to_back(&self) -> Ratio {
+        Ratio::of(self.fmi_back_to_back, self.direct_back_to_back)
+    }
+
     /// The FMI loop with MCAP logging over the FMI loop without (1.10 = adds 10%).
     pub fn mcap_over_fmi(&self) -> Ratio {
         Ratio::of(self.fmi_mcap, self.fmi)
@@ -237,6 +261,7 @@ impl BenchReport {
         struct Ratios {
             fmi_over_direct: Ratio,
             fmi_stepping_over_direct: Ratio,
+            fmi_over_direct_back_to_back: Ratio,
             mcap_over_fmi: Ratio,
             whole_mcap_over_whole: Ratio,
         }
@@ -251,6 +276,7 @@ impl BenchReport {
             ratios: Ratios {
                 fmi_over_direct: self.fmi_over_direct(),
                 fmi_stepping_over_direct: self.fmi_stepping_over_direct(),
+                fmi_over_direct_back_to_back: self.fmi_over_direct_back_to_back(),
                 mcap_over_fmi: self.mcap_over_fmi(),
                 whole_mcap_over_whole: self.whole_mcap_over_whole(),
             },
@@ -278,6 +304,8 @@ impl BenchReport {
             ("FMI + MCAP (in memory)", self.fmi_mcap),
             ("whole run: load FMUs + run, no logging", self.whole_run),
             ("whole run + MCAP file", self.whole_run_mcap),
+            ("back to back: direct", self.direct_back_to_back),
+            ("back to back: FMI", self.fmi_back_to_back),
         ];
         for (label, t) in rows {
             let _ = writeln!(
@@ -298,6 +326,10 @@ impl BenchReport {
             (
                 "  the 501 points alone / direct",
                 self.fmi_stepping_over_direct(),
+            ),
+            (
+                "FMI / direct, back to back",
+                self.fmi_over_direct_back_to_back(),
             ),
         ] {
             let _ = writeln!(
@@ -525,6 +557,38 @@ fn timed_whole_run(scenario: &Scenario, mcap_path: Option<&Path>) -> Result<Dura
     Ok(started.elapsed())
 }
 
+/// `runs` direct and `runs` FMI runs, timed back to back: blocks of
+/// [`BACK_TO_BACK_BLOCK`] runs of one way in a row, each block after one untimed
+/// run, the two ways' blocks alternating.
+fn back_to_back(
+    scenario: &Scenario,
+    grid: TimeGrid,
+    mut fmus: Vec<Fmu>,
+    runs: usize,
+) -> Result<(Vec<Duration>, Vec<Duration>, Vec<Fmu>)> {
+    let mut direct = Vec::with_capacity(runs);
+    let mut fmi = Vec::with_capacity(runs);
+    while direct.len() < runs {
+        let block = BACK_TO_BACK_BLOCK.min(runs - direct.len());
+        for i in 0..=block {
+            let started = Instant::now();
+            std::hint::black_box(direct_closed_loop(grid, |_, _| {})?);
+            let elapsed = started.elapsed();
+            if i > 0 {
+                direct.push(elapsed);
+            }
+        }
+        for i in 0..=block {
+            let (elapsed, _, back) = timed_fmi_run(scenario, fmus)?;
+            fmus = back;
+            if i > 0 {
+                fmi.push(elapsed);
+            }
+        }
+    }
+    Ok((direct, fmi, fmus))
+}
+
 /// Runs the benchmark; see the [module documentation](self).
 pub fn run(options: &BenchOptions) -> Result<BenchReport> {
     if options.runs == 0 {
@@ -594,6 +658,9 @@ pub fn run(options: &BenchOptions) -> Result<BenchReport> {
             whole_mcap.push(elapsed);
         }
     }
+    let (direct_back_to_back, fmi_back_to_back, fmus) =
+        back_to_back(&scenario, grid, fmus, options.runs)?;
+    drop(fmus);
     let reference = reference.unwrap_or_default();
     let from_file = std::fs::read(&mcap_path).map_err(|e| Error::io(&mcap_path, e))?;
     mcap_deterministic &= from_file == reference;
@@ -614,6 +681,8 @@ pub fn run(options: &BenchOptions) -> Result<BenchReport> {
         fmi_mcap: Timing::of(&fmi_mcap),
         whole_run: Timing::of(&whole),
         whole_run_mcap: Timing::of(&whole_mcap),
+        direct_back_to_back: Timing::of(&direct_back_to_back),
+        fmi_back_to_back: Timing::of(&fmi_back_to_back),
         samples_s: Samples {
             direct: seconds(&direct),
             fmi: seconds(&fmi),
@@ -621,6 +690,8 @@ pub fn run(options: &BenchOptions) -> Result<BenchReport> {
             fmi_mcap: seconds(&fmi_mcap),
             whole_run: seconds(&whole),
             whole_run_mcap: seconds(&whole_mcap),
+            direct_back_to_back: seconds(&direct_back_to_back),
+            fmi_back_to_back: seconds(&fmi_back_to_back),
         },
         mcap_bytes: reference.len(),
         mcap_deterministic,

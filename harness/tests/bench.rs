@@ -31,6 +31,8 @@ fn the_benchmark_checks_the_direct_loop_and_the_mcap_bytes() {
         report.fmi_mcap,
         report.whole_run,
         report.whole_run_mcap,
+        report.direct_back_to_back,
+        report.fmi_back_to_back,
     ] {
         assert_eq!(t.runs, 2);
         assert!(t.min_s > 0.0 && t.min_s <= t.median_s, "{t:?}");
@@ -38,7 +40,13 @@ fn the_benchmark_checks_the_direct_loop_and_the_mcap_bytes() {
     assert!(report.fmi_stepping.min_s < report.fmi.min_s);
 
     let table = report.table();
-    for row in ["direct", "FMI / direct", "MCAP adds, loop", "bit-identical"] {
+    for row in [
+        "direct",
+        "FMI / direct",
+        "FMI / direct, back to back",
+        "MCAP adds, loop",
+        "bit-identical",
+    ] {
         assert!(table.contains(row), "{row}: {table}");
     }
 }
@@ -57,6 +65,7 @@ fn cosim_bench_prints_json_with_the_ratios() {
     for key in [
         "fmi_over_direct",
         "fmi_stepping_over_direct",
+        "fmi_over_direct_back_to_back",
         "mcap_over_fmi",
         "whole_mcap_over_whole",
     ] {
@@ -66,7 +75,9 @@ fn cosim_bench_prints_json_with_the_ratios() {
         );
     }
     assert_eq!(json["points"], 501);
-    assert_eq!(json["samples_s"]["fmi_mcap"].as_array().unwrap().len(), 1);
+    for way in ["fmi_mcap", "direct_back_to_back", "fmi_back_to_back"] {
+        assert_eq!(json["samples_s"][way].as_array().unwrap().len(), 1, "{way}");
+    }
     assert_eq!(json["trajectory"]["bit_identical"], true);
 }
 

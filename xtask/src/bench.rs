@@ -3,7 +3,9 @@
 //!
 //! 1. Package the FMUs and build `cosim` in release mode.
 //! 2. `cosim bench --json`: the default 10 s closed loop called directly, through the
-//!    FMUs, and through the FMUs with MCAP logging, plus whole runs with the loading.
+//!    FMUs, and through the FMUs with MCAP logging, plus whole runs with the loading,
+//!    all interleaved run by run; then the direct and FMI loops again, back to back
+//!    (blocks of consecutive runs).
 //! 3. `tests/python/bench_fmpy.py` with the project's `.venv`: the same loop mastered
 //!    by FMPy.
 //!
@@ -435,6 +437,8 @@ struct Figures {
     fmi_mcap: Timing,
     whole_run: Timing,
     whole_run_mcap: Timing,
+    direct_back_to_back: Timing,
+    fmi_back_to_back: Timing,
     fmpy: Timing,
     fmpy_warmup: u64,
     mcap_bytes: u64,
@@ -503,6 +507,8 @@ impl Figures {
             fmi_mcap: cosim("fmi_mcap")?,
             whole_run: cosim("whole_run")?,
             whole_run_mcap: cosim("whole_run_mcap")?,
+            direct_back_to_back: cosim("direct_back_to_back")?,
+            fmi_back_to_back: cosim("fmi_back_to_back")?,
             fmpy: pooled(fmpys, "samples_s")?,
             fmpy_warmup: same_number(fmpys, "warmup")? as u64,
             mcap_bytes: same_number(reports, "mcap_bytes")? as u64,
@@ -550,7 +556,7 @@ fn print_table(
         f.points
     );
     println!(
-        "{cpus} CPUs, 1-min load average {} before, {} after; {} rounds of cosim bench ({} runs after {} warm-up, the ways interleaved) then FMPy {} ({} runs after {} warm-up), runs pooled; {} cosim run children",
+        "{cpus} CPUs, 1-min load average {} before, {} after; {} rounds of cosim bench ({} runs after {} warm-up, the ways interleaved, then as many back to back) then FMPy {} ({} runs after {} warm-up), runs pooled; {} cosim run children",
         load_text(load.0),
         load_text(load.1),
         options.rounds,
@@ -580,6 +586,14 @@ fn print_table(
             "4. FMPy: FMU2Slave loop on the same FMUs, no logging",
             f.fmpy,
         ),
+        (
+            "2. FMI, back to back (blocks of consecutive runs)",
+            f.fmi_back_to_back,
+        ),
+        (
+            "3. direct, back to back (blocks of consecutive runs)",
+            f.direct_back_to_back,
+        ),
         ("whole run: load both FMUs + 2., in-process", f.whole_run),
         ("whole run + MCAP file", f.whole_run_mcap),
         ("`cosim run` child process (default scenario)", cosim_wall),
@@ -602,6 +616,10 @@ fn print_table(
         (
             "  the 501 points alone / direct",
             ratio(f.fmi_stepping, f.direct),
+        ),
+        (
+            "FMI / direct, back to back",
+            ratio(f.fmi_back_to_back, f.direct_back_to_back),
         ),
     ] {
         println!(
