@@ -164,8 +164,6 @@ impl ExchangeGroup {
 /// ```
 pub struct Simulation {
     grid: TimeGrid,
-    /// The communication step, s (`grid.step_ns` converted once).
-    step_s: f64,
     setup: RunSetup,
     /// The live instances, parallel to `slaves` once running (declared first, so
     /// they are freed first).
@@ -393,7 +391,6 @@ impl Simulation {
 
         Ok(Simulation {
             grid,
-            step_s: to_seconds(grid.step_ns),
             setup: RunSetup {
                 grid,
                 instances: setups,
@@ -577,8 +574,8 @@ impl Simulation {
     }
 
     /// Passes the instances' log messages to the observers, stamped `time_ns`.
-    /// Passes the messages the FMUs have logged on to the observers. Checking that
-    /// there are none is on the path of every point; the passing is not.
+    /// Checking that there are none is on the path of every point; the passing is
+    /// not.
     #[inline]
     fn forward_logs(&mut self, observers: &mut [&mut dyn Observer], time_ns: u64) -> Result<()> {
         if self.instances.iter().any(Instance::has_log) {
@@ -708,10 +705,10 @@ impl Simulation {
         Ok(())
     }
 
-    /// Step 3: `fmi2DoStep(t_k, step)` on every instance, `t` being `t_k` in
-    /// seconds; then `k += 1`.
-    fn step(&mut self, t: f64) -> Result<()> {
-        let h = self.step_s;
+    /// Step 3: `fmi2DoStep(t_k, step)` on every instance; then `k += 1`.
+    fn step(&mut self) -> Result<()> {
+        let t = to_seconds(self.time_ns());
+        let h = to_seconds(self.grid.step_ns);
         for instance in &mut self.instances {
             if let Err(error) = instance.do_step(t, h) {
                 return Err(step_failure(instance, error));
@@ -747,8 +744,6 @@ impl Simulation {
     }
 
     fn advance_inner(&mut self, observers: &mut [&mut dyn Observer]) -> Result<bool> {
-        // Converted before the exchange, which hides the division's latency.
-        let t = to_seconds(self.time_ns());
         self.exchange()?;
         self.record(observers)?;
         self.save_if_due()?;
@@ -757,7 +752,7 @@ impl Simulation {
         if self.k >= self.grid.steps {
             return Ok(false);
         }
-        self.step(t)?;
+        self.step()?;
         Ok(true)
     }
 
