@@ -511,6 +511,15 @@ fn check_trajectory(scenario: &Scenario, fmus: Vec<Fmu>) -> Result<(TrajectoryCh
     Ok((check, fmus))
 }
 
+/// One run of the direct loop, timed.
+fn timed_direct_run(grid: TimeGrid) -> Result<Duration> {
+    let started = Instant::now();
+    let end = direct_closed_loop(grid, |_, _| {})?;
+    let elapsed = started.elapsed();
+    std::hint::black_box(end);
+    Ok(elapsed)
+}
+
 /// One FMI run from loaded FMUs, no observers: what [`Simulation::run`] does, with
 /// the clock read around the stepping too. Returns (instantiate .. terminate, the
 /// 501 points alone).
@@ -571,9 +580,7 @@ fn back_to_back(
     while direct.len() < runs {
         let block = BACK_TO_BACK_BLOCK.min(runs - direct.len());
         for i in 0..=block {
-            let started = Instant::now();
-            std::hint::black_box(direct_closed_loop(grid, |_, _| {})?);
-            let elapsed = started.elapsed();
+            let elapsed = timed_direct_run(grid)?;
             if i > 0 {
                 direct.push(elapsed);
             }
@@ -624,10 +631,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchReport> {
     for round in 0..options.warmup + options.runs {
         let timed = round >= options.warmup;
 
-        let started = Instant::now();
-        let end = direct_closed_loop(grid, |_, _| {})?;
-        let elapsed = started.elapsed();
-        std::hint::black_box(end);
+        let elapsed = timed_direct_run(grid)?;
         if timed {
             direct.push(elapsed);
         }
