@@ -174,7 +174,7 @@ pub enum Error {
     /// The scenario does not fit the FMUs' model descriptions.
     #[error("scenario: {item}: {message}")]
     Scenario {
-        /// The offending item, e.g. ``connection `plant.theta -> controller.x` ``.
+        /// The offending item, e.g. ``connection `source.x -> sink.u` ``.
         item: String,
         /// What is wrong, with a "did you mean" where one applies.
         message: String,
@@ -191,24 +191,6 @@ pub enum Error {
         message: String,
     },
 
-    /// A sweep file (`cosim sweep --out`, `cosim merge`) cannot be used.
-    #[error("{}: {message}", path.display())]
-    Sweep {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong with it.
-        message: String,
-    },
-
-    /// A control design (`cosim design`) failed.
-    #[error("{design}: {message}")]
-    Design {
-        /// Which design, e.g. "LQR on the unrounded model".
-        design: String,
-        /// Why it failed.
-        message: String,
-    },
-
     /// The MCAP writer failed.
     #[error("{}: MCAP: {source}", path.display())]
     Mcap {
@@ -222,13 +204,6 @@ pub enum Error {
     /// The simulation was driven after it had ended.
     #[error("the simulation has ended; load it again to run it again")]
     Ended,
-
-    /// A benchmark's sanity check failed (`cosim bench`).
-    #[error("benchmark: {message}")]
-    Benchmark {
-        /// What did not hold.
-        message: String,
-    },
 
     /// A state file (`cosim run --resume`, `--save-state`) cannot be used.
     #[error("{}: {message}", path.display())]
@@ -271,7 +246,7 @@ fn at_time(time_ns: Option<u64>) -> String {
 
 impl Error {
     /// A shorthand for [`Error::Scenario`].
-    pub(crate) fn scenario(item: impl Into<String>, message: impl Into<String>) -> Self {
+    pub fn scenario(item: impl Into<String>, message: impl Into<String>) -> Self {
         Error::Scenario {
             item: item.into(),
             message: message.into(),
@@ -279,7 +254,7 @@ impl Error {
     }
 
     /// A shorthand for [`Error::Io`].
-    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io {
             path: path.into(),
             source,

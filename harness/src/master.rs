@@ -19,9 +19,19 @@
 //! one point; [`Simulation::run_resumed`] continues from such a save (see
 //! [`crate::state_file`]).
 //!
-//! `fmi2Warning` is logged and the run goes on; `fmi2Discard`, `fmi2Error` and
-//! `fmi2Fatal` stop it at `t_k` with the FMU's message, after the observers have been
-//! finished. A stop flag (Ctrl-C) is honoured before the next step.
+//! Each output is read once per point: the exchange reads the connected ones, and
+//! recording reads only the outputs no connection has read. Observers see those same
+//! values.
+//!
+//! `fmi2Warning` is logged and the run goes on. An FMU that ends the run (its step
+//! returns `fmi2Discard` and `fmi2GetBooleanStatus(fmi2Terminated)` is true) ends it
+//! normally at its `fmi2LastSuccessfulTime`: the other instances finish that step,
+//! the point at that time is exchanged (no input of the ending instance is set any
+//! more) and recorded, every instance is terminated
+//! ([`EndReason::EndedByFmu`]). Any other `fmi2Discard`, `fmi2Error` and `fmi2Fatal`
+//! stop the run at `t_k` with the FMU's message, after the observers have been
+//! finished. A stop flag (Ctrl-C) and the observers' stop hook
+//! ([`Observer::stop_requested`]) are honoured before the next step.
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -29,7 +39,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::error::{Error, Result};
 use crate::import::{Causality, Fmu, Instance, LogMessage, Status, Value, VarType};
-use crate::observer::{EndReason, InstanceSetup, LogEntry, Observer, Point, RunEnd, RunSetup};
+use crate::observer::{
+    EndReason, InstanceSetup, LogEntry, Observer, Point, RecordedConnection, RunEnd, RunSetup, Slot,
+};
 use crate::scenario::{CheckedScenario, Scenario, TimeGrid};
 use crate::time::to_seconds;
 
@@ -75,6 +87,19 @@ struct Slave {
     names: Vec<String>,
 }
 
+/// An instance that ended the run (`fmi2Discard` with `fmi2Terminated`).
+#[derive(Debug, Clone)]
+struct EndedBy {
+    /// Its index in the instances.
+    instance: usize,
+    /// Its last successful time, ns.
+    time_ns: u64,
+    /// Its message.
+    message: String,
+    /// Whether the point at `time_ns` is still to be exchanged and recorded.
+    point_pending: bool,
+}
+
 /// Where a [`Simulation`] is in its life.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Phase {
@@ -100,7 +125,7 @@ struct Exchange {
 
 /// Connections that follow each other in dependency order, between the same two
 /// instances and of type Real: one `fmi2GetReal` reads them all and one `fmi2SetReal`
-/// writes them all (`plant.theta` and `plant.z` into the controller, for our pair).
+/// writes them all (two angles from one FMU into another, say).
 /// Merging them cannot change a value: setting an input of one instance does not
 /// change the outputs of another. Any other type is exchanged one connection at a
 /// time.
@@ -154,12 +179,14 @@ impl ExchangeGroup {
 /// ```no_run
 /// use harness::{Scenario, Simulation, MemoryRecorder};
 /// # fn main() -> harness::Result<()> {
-/// let mut simulation = Simulation::new(&Scenario::builtin())?;
+/// // Dahlquist (x' = -k x) for 10 s at 0.1 s steps, one FMU on its own.
+/// let scenario = Scenario::from_file("dahlquist.toml".as_ref())?;
+/// let mut simulation = Simulation::new(&scenario)?;
 /// let mut recorder = MemoryRecorder::new();
 /// let end = simulation.run(&mut [&mut recorder])?;
-/// assert_eq!(end.points, 501);
-/// let theta = recorder.reals("plant.theta").unwrap();
-/// assert!(theta.last().unwrap().abs() < 0.01);
+/// assert_eq!(end.points, 101);
+/// let x = recorder.reals("dahlquist.x").unwrap();
+/// assert!(x.last().unwrap().abs() < 0.01);
 /// # Ok(()) }
 /// ```
 pub struct Simulation {
@@ -188,6 +215,11 @@ pub struct Simulation {
     finished: bool,
     /// Where to save every FMU's state (`cosim run --save-state`), and what was saved.
     checkpoint: checkpoint::Checkpoint,
+    /// The instance that ended the run, once one has.
+    ended: Option<EndedBy>,
+    /// The time of the current point when it is off the grid: an ending FMU's last
+    /// successful time.
+    off_grid_ns: Option<u64>,
 }
 
 impl std::fmt::Debug for Simulation {
@@ -309,7 +341,15 @@ impl Simulation {
         let mut slaves = Vec::with_capacity(fmus.len());
         // slot_of[instance][variable index] = position in the record.
         let mut slot_of: Vec<BTreeMap<usize, usize>> = Vec::with_capacity(fmus.len());
-        for (checked_instance, fmu) in checked.instances.iter().zip(fmus) {
+        // Outputs that a connection reads at every point: recording reuses that value.
+        let connected: std::collections::BTreeSet<(usize, usize)> = checked
+            .connections
+            .iter()
+            .map(|c| (c.from.instance, c.from.variable))
+            .collect();
+        for (instance_index, (checked_instance, fmu)) in
+            checked.instances.iter().zip(fmus).enumerate()
+        {
             let model = fmu.model_description_arc();
             let starts: BTreeMap<usize, &Value> = checked_instance
                 .start_values
@@ -337,7 +377,8 @@ impl Simulation {
                     .or_else(|| v.start.clone())
                     .unwrap_or_else(|| default_value(v.var_type));
                 record.push(initial);
-                if v.causality == Causality::Output {
+                if v.causality == Causality::Output && !connected.contains(&(instance_index, index))
+                {
                     match v.var_type {
                         VarType::Real => reads.reals.push(v.value_reference, slot),
                         VarType::Integer | VarType::Enumeration => {
@@ -387,6 +428,19 @@ impl Simulation {
                 }
             })
             .collect();
+        let connections = exchanges
+            .iter()
+            .map(|e| RecordedConnection {
+                from: Slot {
+                    instance: e.from,
+                    position: e.from_slot,
+                },
+                to: Slot {
+                    instance: e.to,
+                    position: e.to_slot,
+                },
+            })
+            .collect();
         let exchanges = ExchangeGroup::group(&exchanges);
 
         Ok(Simulation {
@@ -394,6 +448,7 @@ impl Simulation {
             setup: RunSetup {
                 grid,
                 instances: setups,
+                connections,
                 metadata,
             },
             instances: Vec::with_capacity(slaves.len()),
@@ -410,6 +465,8 @@ impl Simulation {
             phase: Phase::Loaded,
             finished: false,
             checkpoint: checkpoint::Checkpoint::default(),
+            ended: None,
+            off_grid_ns: None,
         })
     }
 
@@ -449,7 +506,7 @@ impl Simulation {
 
     /// Makes the simulation ready to run again from the start time, with the FMUs
     /// already loaded, changing the start values named in `start_values`
-    /// (`("plant.theta0", Value::Real(0.5))`; each must accept a start value and have
+    /// (`("source.k", Value::Real(0.5))`; each must accept a start value and have
     /// the variable's type). The other start values stay as they were: the changes of
     /// earlier resets are kept.
     ///
@@ -534,12 +591,19 @@ impl Simulation {
         self.phase = Phase::Loaded;
         self.finished = false;
         self.checkpoint.forget_saved();
+        self.ended = None;
+        self.off_grid_ns = None;
         Ok(())
     }
 
     /// What observers are told at the start.
     pub fn setup(&self) -> &RunSetup {
         &self.setup
+    }
+
+    /// The scenario, with its start values resolved (overrides and resets folded in).
+    pub fn scenario(&self) -> &Scenario {
+        &self.resolved
     }
 
     /// The time grid.
@@ -552,9 +616,13 @@ impl Simulation {
         self.k
     }
 
-    /// The current communication time `t_k`, ns.
+    /// The current communication time `t_k`, ns (or, at the last point of a run an
+    /// FMU ended, that FMU's last successful time).
     pub fn time_ns(&self) -> u64 {
-        self.grid.time_ns(self.k)
+        match self.off_grid_ns {
+            None => self.grid.time_ns(self.k),
+            Some(t) => t,
+        }
     }
 
     /// A flag that, once set, stops the run before the next step (for Ctrl-C).
@@ -636,7 +704,22 @@ impl Simulation {
     /// Step 1 at `t_k`: every connection, in dependency order.
     fn exchange(&mut self) -> Result<()> {
         let time_ns = self.time_ns();
+        let ended = self.ended.as_ref().map(|e| e.instance);
         for g in &mut self.exchanges {
+            if ended == Some(g.connections[0].to) {
+                // An instance that ended the run takes no more inputs; what feeds
+                // it is still read, for the record.
+                for e in &g.connections {
+                    read_source(
+                        &mut self.instances,
+                        &self.slaves,
+                        &mut self.values,
+                        e,
+                        time_ns,
+                    )?;
+                }
+                continue;
+            }
             if !(g.batched() && batched_exchange(&mut self.instances, &mut self.values, g)?) {
                 // One connection at a time: other types, and a batch that read a
                 // value that is not finite, which this repeats so that the
@@ -656,7 +739,8 @@ impl Simulation {
         Ok(())
     }
 
-    /// Step 2 at `t_k`: read all outputs and hand the point to the observers.
+    /// Step 2 at `t_k`: read the outputs no connection has read, and hand the point
+    /// to the observers.
     fn record(&mut self, observers: &mut [&mut dyn Observer]) -> Result<()> {
         if observers.is_empty() {
             return Ok(());
@@ -705,17 +789,37 @@ impl Simulation {
         Ok(())
     }
 
-    /// Step 3: `fmi2DoStep(t_k, step)` on every instance; then `k += 1`.
-    fn step(&mut self) -> Result<()> {
-        let t = to_seconds(self.time_ns());
+    /// Step 3: `fmi2DoStep(t_k, step)` on every instance; then `k += 1`. Returns
+    /// whether another point follows: not when an instance ended the run at `t_k`
+    /// itself.
+    fn step(&mut self) -> Result<bool> {
+        let t_k = self.time_ns();
+        let t = to_seconds(t_k);
         let h = to_seconds(self.grid.step_ns);
-        for instance in &mut self.instances {
+        for (i, instance) in self.instances.iter_mut().enumerate() {
             if let Err(error) = instance.do_step(t, h) {
-                return Err(step_failure(instance, error));
+                match ended_by_fmu(instance, error, i, t_k, self.grid.step_ns) {
+                    Ok(ended) => {
+                        // The first instance to end the run is the one named.
+                        self.ended.get_or_insert(ended);
+                    }
+                    Err(error) => return Err(error),
+                }
             }
         }
         self.k += 1;
-        Ok(())
+        let Some(ended) = &mut self.ended else {
+            return Ok(true);
+        };
+        if ended.time_ns <= t_k {
+            // Nothing was done since the point already recorded.
+            ended.point_pending = false;
+            return Ok(false);
+        }
+        if ended.time_ns != self.grid.time_ns(self.k) {
+            self.off_grid_ns = Some(ended.time_ns);
+        }
+        Ok(true)
     }
 
     /// One communication point: exchange and record at `t_k`, then, unless `t_k` is
@@ -728,7 +832,9 @@ impl Simulation {
             Phase::Running => {}
             Phase::Ended => return Err(Error::Ended),
         }
-        if self.last_point_ns == Some(self.grid.stop_ns()) {
+        if self.last_point_ns == Some(self.grid.stop_ns())
+            || self.ended.as_ref().is_some_and(|e| !e.point_pending)
+        {
             // The last point is done; only `finish` remains.
             return Ok(false);
         }
@@ -749,11 +855,14 @@ impl Simulation {
         self.save_if_due()?;
         self.points += 1;
         self.last_point_ns = Some(self.time_ns());
+        if let Some(ended) = &mut self.ended {
+            ended.point_pending = false;
+            return Ok(false);
+        }
         if self.k >= self.grid.steps {
             return Ok(false);
         }
-        self.step()?;
-        Ok(true)
+        self.step()
     }
 
     fn stop_requested(&self) -> bool {
@@ -792,14 +901,31 @@ impl Simulation {
         finished
     }
 
+    /// The one run loop: points until the stop time, an FMU ends the run, a stop
+    /// request, or an observer's stop hook.
     fn run_loop(&mut self, observers: &mut [&mut dyn Observer]) -> Result<EndReason> {
         loop {
             if !self.advance(observers)? {
-                return Ok(EndReason::Completed);
+                return Ok(self.end_reason());
             }
             if self.stop_requested() {
                 return Ok(EndReason::Interrupted);
             }
+            if observers.iter().any(|o| o.stop_requested()) {
+                return Ok(EndReason::StoppedByObserver);
+            }
+        }
+    }
+
+    /// How a run that ran out of points ended: an FMU ended it, or it completed.
+    fn end_reason(&self) -> EndReason {
+        match &self.ended {
+            Some(e) => EndReason::EndedByFmu {
+                instance: self.slaves[e.instance].name.clone(),
+                time_ns: self.last_point_ns.unwrap_or(e.time_ns),
+                message: e.message.clone(),
+            },
+            None => EndReason::Completed,
         }
     }
 
@@ -833,7 +959,8 @@ impl Simulation {
             first_error.get_or_insert(e);
         }
         let note = match &reason {
-            EndReason::Completed => None,
+            EndReason::Completed | EndReason::StoppedByObserver => None,
+            EndReason::EndedByFmu { .. } => Some((Status::Ok, format!("run ended: {reason}"))),
             EndReason::Interrupted => Some((
                 Status::Warning,
                 format!(
@@ -915,6 +1042,70 @@ fn step_failure(instance: &mut Instance, mut error: Error) -> Error {
     error
 }
 
+/// What a failed `fmi2DoStep` means: an [`EndedBy`] when the FMU asks to end the
+/// simulation (`fmi2Discard`, then `fmi2Terminated` true), at its last successful
+/// time (between `t_k` and `t_k + step`; `t_k + step` if it cannot say); otherwise
+/// the error, as [`step_failure`] words it.
+#[cold]
+#[inline(never)]
+fn ended_by_fmu(
+    instance: &mut Instance,
+    error: Error,
+    index: usize,
+    t_k: u64,
+    step_ns: u64,
+) -> Result<EndedBy> {
+    let discarded = matches!(
+        error,
+        Error::Fmi {
+            status: Status::Discard,
+            ..
+        }
+    );
+    if !(discarded && instance.terminated_by_fmu()) {
+        return Err(step_failure(instance, error));
+    }
+    let t_next = t_k + step_ns;
+    let time_ns = match instance.last_successful_time() {
+        Some(t) if t.is_finite() => {
+            let ns = (t * crate::time::NANOS_PER_SECOND as f64).round();
+            // Within a microsecond of a grid point is that point.
+            let ns = ns.clamp(t_k as f64, t_next as f64) as u64;
+            if t_next - ns < 1_000 {
+                t_next
+            } else if ns - t_k < 1_000 {
+                t_k
+            } else {
+                ns
+            }
+        }
+        _ => t_next,
+    };
+    let message = match error {
+        Error::Fmi { message, .. } => message,
+        other => other.to_string(),
+    };
+    Ok(EndedBy {
+        instance: index,
+        time_ns,
+        message,
+        point_pending: true,
+    })
+}
+
+/// Reads the source of a connection into the record without setting its target.
+fn read_source(
+    instances: &mut [Instance],
+    slaves: &[Slave],
+    values: &mut [Vec<Value>],
+    e: &Exchange,
+    time_ns: u64,
+) -> Result<()> {
+    let value = read_output(&mut instances[e.from], &slaves[e.from], e, time_ns)?;
+    values[e.from][e.from_slot] = value;
+    Ok(())
+}
+
 /// The error for an output that is not a finite number.
 #[cold]
 #[inline(never)]
@@ -927,6 +1118,37 @@ fn non_finite(source: &Instance, slave: &Slave, slot: usize, value: f64, time_ns
     }
 }
 
+/// The value of a connection's source output, checked.
+fn read_output(source: &mut Instance, slave: &Slave, e: &Exchange, time_ns: u64) -> Result<Value> {
+    let vr = [e.from_vr];
+    Ok(match e.var_type {
+        VarType::Real => {
+            let mut v = [0.0];
+            source.get_real(&vr, &mut v)?;
+            if !v[0].is_finite() {
+                return Err(non_finite(source, slave, e.from_slot, v[0], time_ns));
+            }
+            Value::Real(v[0])
+        }
+        VarType::Integer | VarType::Enumeration => {
+            let mut v = [0];
+            source.get_integer(&vr, &mut v)?;
+            Value::Integer(v[0])
+        }
+        VarType::Boolean => {
+            let mut v = [false];
+            source.get_boolean(&vr, &mut v)?;
+            Value::Boolean(v[0])
+        }
+        VarType::String => {
+            let mut v = [String::new()];
+            source.get_string(&vr, &mut v)?;
+            let [s] = v;
+            Value::String(s)
+        }
+    })
+}
+
 /// One connection of a type that is not batched: get, check, set, record.
 fn exchange_one(
     instances: &mut [Instance],
@@ -935,42 +1157,7 @@ fn exchange_one(
     e: &Exchange,
     time_ns: u64,
 ) -> Result<()> {
-    let value = {
-        let source = &mut instances[e.from];
-        let vr = [e.from_vr];
-        match e.var_type {
-            VarType::Real => {
-                let mut v = [0.0];
-                source.get_real(&vr, &mut v)?;
-                if !v[0].is_finite() {
-                    return Err(non_finite(
-                        source,
-                        &slaves[e.from],
-                        e.from_slot,
-                        v[0],
-                        time_ns,
-                    ));
-                }
-                Value::Real(v[0])
-            }
-            VarType::Integer | VarType::Enumeration => {
-                let mut v = [0];
-                source.get_integer(&vr, &mut v)?;
-                Value::Integer(v[0])
-            }
-            VarType::Boolean => {
-                let mut v = [false];
-                source.get_boolean(&vr, &mut v)?;
-                Value::Boolean(v[0])
-            }
-            VarType::String => {
-                let mut v = [String::new()];
-                source.get_string(&vr, &mut v)?;
-                let [s] = v;
-                Value::String(s)
-            }
-        }
-    };
+    let value = read_output(&mut instances[e.from], &slaves[e.from], e, time_ns)?;
     let target = &mut instances[e.to];
     let vr = [e.to_vr];
     match &value {

@@ -5,29 +5,33 @@
 //!
 //! ```toml
 //! start_time = 0.0          # optional, seconds, default 0
-//! step = 0.02               # communication step, seconds (whole nanoseconds)
+//! step = 0.1                # communication step, seconds (whole nanoseconds)
 //! stop_time = 10.0          # seconds; a whole number of steps after start_time
+//! study = "an-choi"         # optional: a study whose own summary lines apply
 //!
-//! [fmus.plant]              # an instance named `plant` (letters, digits, `_`, `-`)
-//! path = "target/fmu/InvertedPendulum.fmu"   # relative to this file's directory
-//! start = { theta0 = 1.0 }  # start values, typed by the modelDescription
+//! [fmus.source]             # an instance named `source` (letters, digits, `_`, `-`)
+//! path = "fmus/Dahlquist.fmu"   # relative to this file's directory
+//! start = { k = 2.0 }       # start values, typed by the modelDescription
 //! debug_logging = false     # optional: fmi2SetDebugLogging(true) for all categories
 //!
-//! [fmus.controller]
-//! path = "target/fmu/NonlinearController.fmu"
+//! [fmus.sink]
+//! path = "fmus/Feedthrough.fmu"
 //!
 //! [[connections]]           # an output of one instance feeds an input of another
-//! from = "plant.theta"
-//! to = "controller.theta"
+//! from = "source.x"
+//! to = "sink.Float64_continuous_input"
 //! ```
 //!
 //! A variable is named `<instance>.<variable>`; the instance is everything before the
-//! first `.`, so FMI structured names such as `plant.arm.angle` work. Start values
+//! first `.`, so FMI structured names such as `arm.joint.angle` work. Start values
 //! may be set on inputs and on non-constant variables whose `initial` is `exact` or
 //! `approx` (parameters, mostly). An input must be connected or have a start value
 //! (from the scenario or from the modelDescription).
 //!
-//! [`Scenario::builtin`] is the default scenario of `cosim run`.
+//! `study` is a tag for whoever runs the scenario: the master only keeps it (in the
+//! resolved scenario of the MCAP metadata too). The `cosim` binary prints a study's
+//! own summary lines after the general summary for the studies it knows
+//! (`an-choi`: the cart-pendulum lines).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -37,33 +41,6 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::import::{Causality, ModelDescription, Value, VarType};
 use crate::time::{self, TimeError};
-
-/// The built-in scenario (paths relative to the current directory).
-pub const BUILTIN_TOML: &str = r#"# The default scenario: the cart-pendulum plant under the nonlinear controller,
-# released from theta0 = 1.0 rad, for 10 s at the controller's 20 ms sample period.
-step = 0.02
-stop_time = 10.0
-
-[fmus.plant]
-path = "target/fmu/InvertedPendulum.fmu"
-start = { theta0 = 1.0 }
-
-[fmus.controller]
-path = "target/fmu/NonlinearController.fmu"
-start = { nonlinear = true }
-
-[[connections]]
-from = "plant.theta"
-to = "controller.theta"
-
-[[connections]]
-from = "plant.z"
-to = "controller.z"
-
-[[connections]]
-from = "controller.u"
-to = "plant.u"
-"#;
 
 /// A scenario as written (TOML), plus command-line overrides.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -76,6 +53,10 @@ pub struct Scenario {
     pub step: f64,
     /// Stop time, seconds.
     pub stop_time: f64,
+    /// The study the scenario belongs to, if any (see the [module
+    /// documentation](self)).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub study: Option<String>,
     /// The FMU instances, by name.
     pub fmus: BTreeMap<String, FmuEntry>,
     /// Output-to-input connections.
@@ -222,10 +203,7 @@ pub struct CheckedScenario {
 }
 
 /// Best match for a misspelled `name` among `candidates`, as `" (did you mean `x`?)"`.
-pub(crate) fn did_you_mean<'a>(
-    name: &str,
-    candidates: impl IntoIterator<Item = &'a str>,
-) -> String {
+pub fn did_you_mean<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> String {
     let lower = name.to_lowercase();
     let best = candidates
         .into_iter()
@@ -271,14 +249,6 @@ fn improve_serde_message(message: &str) -> String {
 }
 
 impl Scenario {
-    /// The built-in default scenario; relative paths resolve against the current
-    /// directory.
-    pub fn builtin() -> Scenario {
-        let cwd = std::env::current_dir().unwrap_or_else(|_| PathBuf::from("."));
-        Scenario::from_toml_str(BUILTIN_TOML, &cwd, Path::new("<built-in scenario>"))
-            .unwrap_or_else(|e| unreachable!("the built-in scenario is valid TOML: {e}"))
-    }
-
     /// Reads a scenario file; relative paths in it resolve against its directory.
     pub fn from_file(path: &Path) -> Result<Scenario> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
@@ -791,35 +761,9 @@ fn exchange_order(
 mod tests {
     use super::*;
 
-    #[test]
-    fn builtin_scenario_matches_the_committed_file() {
-        let committed = include_str!("../../scenarios/default.toml");
-        let builtin = Scenario::builtin();
-        let file =
-            Scenario::from_toml_str(committed, Path::new("scenarios"), Path::new("default.toml"))
-                .unwrap();
-        assert_eq!(builtin.step, file.step);
-        assert_eq!(builtin.stop_time, file.stop_time);
-        assert_eq!(builtin.connections, file.connections);
-        for (name, entry) in &builtin.fmus {
-            let other = &file.fmus[name];
-            assert_eq!(entry.start, other.start);
-            assert_eq!(Path::new("..").join(&entry.path), other.path);
-        }
-        assert_eq!(builtin.fmus.len(), file.fmus.len());
-        let grid = builtin.time_grid().unwrap();
-        assert_eq!(
-            grid,
-            TimeGrid {
-                start_ns: 0,
-                step_ns: 20_000_000,
-                steps: 500
-            }
-        );
-    }
-
     fn with_times(start: f64, step: f64, stop: f64) -> Scenario {
-        let mut s = Scenario::builtin();
+        let text = "step = 1.0\nstop_time = 1.0\n[fmus.a]\npath = \"a.fmu\"\n";
+        let mut s = Scenario::from_toml_str(text, Path::new("."), Path::new("s.toml")).unwrap();
         s.start_time = start;
         s.step = step;
         s.stop_time = stop;
@@ -879,33 +823,33 @@ mod tests {
 
     #[test]
     fn overrides_parse() {
-        let o = Override::parse("controller.nonlinear=false").unwrap();
+        let o = Override::parse("sink.enabled=false").unwrap();
         assert_eq!(
             (o.instance.as_str(), o.variable.as_str(), o.text.as_str()),
-            ("controller", "nonlinear", "false")
+            ("sink", "enabled", "false")
         );
-        let o = Override::parse("plant.arm.angle=1").unwrap();
+        let o = Override::parse("robot.arm.angle=1").unwrap();
         assert_eq!(o.variable, "arm.angle");
         assert!(Override::parse("nonlinear=false").is_err());
-        assert!(Override::parse("plant.theta0").is_err());
+        assert!(Override::parse("robot.angle0").is_err());
         assert!(Override::parse(".x=1").is_err());
     }
 
     #[test]
     fn suggestions() {
         assert_eq!(
-            did_you_mean("plnat", ["plant", "controller"]),
-            " (did you mean `plant`?)"
+            did_you_mean("sorce", ["source", "sink"]),
+            " (did you mean `source`?)"
         );
         assert_eq!(
-            did_you_mean("thetta", ["theta", "z"]),
-            " (did you mean `theta`?)"
+            did_you_mean("anlge", ["angle", "x"]),
+            " (did you mean `angle`?)"
         );
         assert_eq!(
-            did_you_mean("Theta", ["theta", "z"]),
-            " (did you mean `theta`?)"
+            did_you_mean("Angle", ["angle", "x"]),
+            " (did you mean `angle`?)"
         );
-        assert_eq!(did_you_mean("voltage", ["theta", "z"]), "");
+        assert_eq!(did_you_mean("voltage", ["angle", "x"]), "");
     }
 
     const GAIN: &str = r#"<fmiModelDescription fmiVersion="2.0" modelName="Gain" guid="g">

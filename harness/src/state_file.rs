@@ -34,8 +34,8 @@
 //!   "time_ns": 5000000000,
 //!   "scenario": "step = 0.02\nstop_time = 10.0\n...",
 //!   "instances": [
-//!     { "name": "controller", "guid": "{d9bc9078-...}", "state": "Rk1JMlNUQVQB..." },
-//!     { "name": "plant", "guid": "{c4bece5f-...}", "state": "Rk1JMlNUQVQB..." }
+//!     { "name": "sink", "guid": "{d9bc9078-...}", "state": "Rk1JMlNUQVQB..." },
+//!     { "name": "source", "guid": "{c4bece5f-...}", "state": "Rk1JMlNUQVQB..." }
 //!   ],
 //!   "checksum": "crc32:5f3a09c1"
 //! }

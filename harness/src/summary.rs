@@ -1,45 +1,32 @@
-//! The end-of-run summary of a cart-pendulum run.
+//! The end-of-run summary that fits any FMU: how many points were recorded, until
+//! when, why the run ended, and the range of every connected Real output.
 //!
-//! [`SummaryObserver`] looks for Real variables named `theta` (pendulum angle), `z`
-//! (cart position) and `u` (control voltage) among the recorded inputs and outputs of
-//! the scenario's instances, preferring an output over an input of the same name (so
-//! `plant.theta` and `controller.u`). For each one it cannot find, the summary says so
-//! instead of inventing a number. Statistics are accumulated point by point; nothing
-//! is stored.
+//! [`SummaryObserver`] accumulates it point by point; nothing is stored but the
+//! running minimum and maximum of each output it follows. The outputs are the Real
+//! outputs that feed a connection; a scenario without connections (one FMU on its
+//! own) has every Real output followed instead, so that its summary is not empty.
+//!
+//! A study can print lines of its own after this summary (the `cosim` binary does so
+//! for scenarios that name a study, see [`Scenario::study`](crate::Scenario::study)).
 
 use std::fmt;
 
 use crate::error::Result;
 use crate::import::{Causality, Value, VarType};
-use crate::observer::{Observer, Point, RunEnd, RunSetup};
+use crate::observer::{EndReason, Observer, Point, RunEnd, RunSetup, Slot};
 use crate::time::format_seconds;
 
-/// The pendulum has fallen when `|theta|` reaches this angle (rad).
-pub const FALL_ANGLE: f64 = std::f64::consts::FRAC_PI_2;
-/// The settling band: the settling time is the last time `|theta|` exceeds it (rad).
-pub const SETTLING_BAND: f64 = 0.01;
-
-/// When the pendulum settled.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Settling {
-    /// `|theta|` never exceeded the band.
-    NeverOutside,
-    /// The last recorded point with `|theta|` above the band, in ns; the pendulum
-    /// stayed inside the band from the next point to the end.
-    At(u64),
-    /// `|theta|` was above the band at the last recorded point.
-    NotSettled,
-}
-
-/// A recorded variable the summary uses.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Column {
+/// The range of one Real output over the recorded points.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OutputRange {
     /// `instance.variable`.
     pub label: String,
     /// Its unit, if declared.
     pub unit: Option<String>,
-    instance: usize,
-    position: usize,
+    /// Where its values are in a [`Point`].
+    pub slot: Slot,
+    /// The smallest and largest value, once a point has been recorded.
+    pub range: Option<(f64, f64)>,
 }
 
 /// The summary of a run.
@@ -47,34 +34,23 @@ pub struct Column {
 pub struct Summary {
     /// Recorded points.
     pub points: u64,
+    /// Time of the first and of the last recorded point, ns.
+    pub first_time_ns: Option<u64>,
     /// Time of the last recorded point, ns.
     pub last_time_ns: Option<u64>,
-    /// The angle used, if found.
-    pub theta: Option<Column>,
-    /// The cart position used, if found.
-    pub z: Option<Column>,
-    /// The control voltage used, if found.
-    pub u: Option<Column>,
-    /// Whether `|theta| >= pi/2` at any point (None without `theta`).
-    pub fell: Option<bool>,
-    /// Largest `|theta|` (rad).
-    pub max_abs_theta: Option<f64>,
-    /// Settling time (None without `theta`).
-    pub settling: Option<Settling>,
-    /// `theta` at the last point.
-    pub final_theta: Option<f64>,
-    /// Largest `|z|`.
-    pub max_abs_z: Option<f64>,
-    /// Largest `|u|`.
-    pub max_abs_u: Option<f64>,
+    /// Why the run ended, once it has.
+    pub end: Option<EndReason>,
+    /// Whether the outputs are the connected ones (`false`: a scenario without
+    /// connections, every Real output).
+    pub connected: bool,
+    /// The outputs followed, in the order of the instances and their variables.
+    pub outputs: Vec<OutputRange>,
 }
 
 /// Accumulates a [`Summary`] while the run is recorded.
 #[derive(Debug, Clone, Default)]
 pub struct SummaryObserver {
     summary: Option<Summary>,
-    last_outside: Option<u64>,
-    last_inside: bool,
 }
 
 impl SummaryObserver {
@@ -84,73 +60,49 @@ impl SummaryObserver {
     }
 
     /// The summary so far (None before the run started).
-    pub fn summary(&self) -> Option<Summary> {
-        let mut summary = self.summary.clone()?;
-        if summary.theta.is_some() && summary.points > 0 {
-            summary.settling = Some(match self.last_outside {
-                None => Settling::NeverOutside,
-                Some(_) if !self.last_inside => Settling::NotSettled,
-                Some(t) => Settling::At(t),
-            });
-        }
-        Some(summary)
+    pub fn summary(&self) -> Option<&Summary> {
+        self.summary.as_ref()
     }
 }
 
-fn find_column(setup: &RunSetup, name: &str) -> Option<Column> {
-    let mut fallback = None;
+/// The Real outputs to follow: those that feed a connection, or every one when
+/// there are no connections.
+fn followed_outputs(setup: &RunSetup) -> (bool, Vec<OutputRange>) {
+    let connected = !setup.connections.is_empty();
+    let mut outputs = Vec::new();
     for (i, instance) in setup.instances.iter().enumerate() {
         for (position, v) in instance.recorded_variables().enumerate() {
-            if v.name != name || v.var_type != VarType::Real {
-                continue;
-            }
-            let column = Column {
-                label: format!("{}.{}", instance.name, v.name),
-                unit: v.unit.clone(),
+            let slot = Slot {
                 instance: i,
                 position,
             };
-            if v.causality == Causality::Output {
-                return Some(column);
+            let follows = v.causality == Causality::Output
+                && v.var_type == VarType::Real
+                && (!connected || setup.connections.iter().any(|c| c.from == slot));
+            if follows {
+                outputs.push(OutputRange {
+                    label: format!("{}.{}", instance.name, v.name),
+                    unit: v.unit.clone(),
+                    slot,
+                    range: None,
+                });
             }
-            fallback.get_or_insert(column);
         }
     }
-    fallback
-}
-
-fn real(point: &Point<'_>, column: &Option<Column>) -> Option<f64> {
-    let c = column.as_ref()?;
-    match point.values.get(c.instance)?.get(c.position)? {
-        Value::Real(x) => Some(*x),
-        _ => None,
-    }
-}
-
-fn max_abs(current: &mut Option<f64>, value: Option<f64>) {
-    if let Some(v) = value {
-        let v = v.abs();
-        *current = Some(current.map_or(v, |c| c.max(v)));
-    }
+    (connected, outputs)
 }
 
 impl Observer for SummaryObserver {
     fn start(&mut self, setup: &RunSetup) -> Result<()> {
+        let (connected, outputs) = followed_outputs(setup);
         self.summary = Some(Summary {
             points: 0,
+            first_time_ns: None,
             last_time_ns: None,
-            theta: find_column(setup, "theta"),
-            z: find_column(setup, "z"),
-            u: find_column(setup, "u"),
-            fell: None,
-            max_abs_theta: None,
-            settling: None,
-            final_theta: None,
-            max_abs_z: None,
-            max_abs_u: None,
+            end: None,
+            connected,
+            outputs,
         });
-        self.last_outside = None;
-        self.last_inside = true;
         Ok(())
     }
 
@@ -159,38 +111,31 @@ impl Observer for SummaryObserver {
             return Ok(());
         };
         s.points += 1;
+        s.first_time_ns.get_or_insert(point.time_ns);
         s.last_time_ns = Some(point.time_ns);
-        if let Some(theta) = real(point, &s.theta) {
-            let fell = theta.abs() >= FALL_ANGLE;
-            s.fell = Some(s.fell.unwrap_or(false) || fell);
-            max_abs(&mut s.max_abs_theta, Some(theta));
-            s.final_theta = Some(theta);
-            if theta.abs() > SETTLING_BAND {
-                self.last_outside = Some(point.time_ns);
-                self.last_inside = false;
-            } else {
-                self.last_inside = true;
+        for output in &mut s.outputs {
+            if let Some(Value::Real(v)) = point.value(output.slot) {
+                let v = *v;
+                output.range = Some(match output.range {
+                    None => (v, v),
+                    Some((lo, hi)) => (lo.min(v), hi.max(v)),
+                });
             }
         }
-        max_abs(&mut s.max_abs_z, real(point, &s.z));
-        max_abs(&mut s.max_abs_u, real(point, &s.u));
         Ok(())
     }
 
-    fn finish(&mut self, _end: &RunEnd) -> Result<()> {
+    fn finish(&mut self, end: &RunEnd) -> Result<()> {
+        if let Some(s) = self.summary.as_mut() {
+            s.end = Some(end.reason.clone());
+        }
         Ok(())
     }
 }
 
-fn missing(f: &mut fmt::Formatter<'_>, what: &str, name: &str) -> fmt::Result {
-    writeln!(
-        f,
-        "{what}: cannot compute: the scenario records no Real variable named `{name}`"
-    )
-}
-
-/// Four decimals, or scientific notation for very large or small magnitudes.
-fn number(value: f64) -> String {
+/// Four significant decimals, or scientific notation for very large or small
+/// magnitudes.
+pub fn number(value: f64) -> String {
     if value != 0.0 && !(1e-3..1e6).contains(&value.abs()) {
         format!("{value:.4e}")
     } else {
@@ -198,69 +143,55 @@ fn number(value: f64) -> String {
     }
 }
 
-fn with_unit(value: f64, column: &Column) -> String {
-    match &column.unit {
-        Some(unit) => format!("{} {unit}", number(value)),
-        None => number(value),
-    }
-}
-
 impl fmt::Display for Summary {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self.last_time_ns {
-            Some(t) => writeln!(
+        match (self.first_time_ns, self.last_time_ns) {
+            (Some(first), Some(last)) => writeln!(
                 f,
-                "points:        {} (last at t = {} s)",
+                "points:        {} (t = {} s to {} s)",
                 self.points,
-                format_seconds(t)
+                format_seconds(first),
+                format_seconds(last)
             )?,
-            None => writeln!(f, "points:        0")?,
+            _ => writeln!(f, "points:        0")?,
         }
-        match (&self.theta, self.fell, self.max_abs_theta) {
-            (Some(c), Some(fell), Some(max)) => writeln!(
-                f,
-                "fell:          {} (max |{}| = {} rad; falling is |theta| >= pi/2)",
-                if fell { "yes" } else { "no" },
-                c.label,
-                number(max)
-            )?,
-            (Some(_), _, _) => writeln!(f, "fell:          unknown (no points)")?,
-            (None, _, _) => missing(f, "fell", "theta")?,
+        match &self.end {
+            Some(reason) => writeln!(f, "ended:         {reason}")?,
+            None => writeln!(f, "ended:         not yet")?,
         }
-        match (&self.theta, self.settling) {
-            (Some(c), Some(Settling::At(t))) => writeln!(
-                f,
-                "settling time: {} s (last time |{}| > {SETTLING_BAND} rad)",
-                format_seconds(t),
-                c.label
-            )?,
-            (Some(c), Some(Settling::NeverOutside)) => writeln!(
-                f,
-                "settling time: 0 s (|{}| never exceeded {SETTLING_BAND} rad)",
-                c.label
-            )?,
-            (Some(c), Some(Settling::NotSettled)) => writeln!(
-                f,
-                "settling time: not settled (|{}| = {} rad > {SETTLING_BAND} rad at the end)",
-                c.label,
-                number(self.final_theta.unwrap_or(f64::NAN).abs())
-            )?,
-            (Some(_), None) => writeln!(f, "settling time: unknown (no points)")?,
-            (None, _) => missing(f, "settling time", "theta")?,
+        let heading = if self.connected {
+            "connected Real outputs"
+        } else {
+            "Real outputs"
+        };
+        if self.outputs.is_empty() {
+            return write!(f, "{heading}: none");
         }
-        match (&self.z, self.max_abs_z) {
-            (Some(c), Some(v)) => writeln!(f, "max |z|:       {} ({})", with_unit(v, c), c.label)?,
-            (Some(_), None) => writeln!(f, "max |z|:       unknown (no points)")?,
-            (None, _) => missing(f, "max |z|", "z")?,
+        write!(f, "{heading} (min .. max):")?;
+        let width = self
+            .outputs
+            .iter()
+            .map(|o| o.label.len())
+            .max()
+            .unwrap_or(0);
+        for o in &self.outputs {
+            let unit = o
+                .unit
+                .as_deref()
+                .map(|u| format!(" {u}"))
+                .unwrap_or_default();
+            match o.range {
+                Some((lo, hi)) => write!(
+                    f,
+                    "\n  {:width$}  {} .. {}{unit}",
+                    o.label,
+                    number(lo),
+                    number(hi)
+                )?,
+                None => write!(f, "\n  {:width$}  no points", o.label)?,
+            }
         }
-        match (&self.u, self.max_abs_u) {
-            (Some(c), Some(v)) => write!(f, "max |u|:       {} ({})", with_unit(v, c), c.label),
-            (Some(_), None) => write!(f, "max |u|:       unknown (no points)"),
-            (None, _) => write!(
-                f,
-                "max |u|: cannot compute: the scenario records no Real variable named `u`"
-            ),
-        }
+        Ok(())
     }
 }
 
@@ -272,10 +203,10 @@ mod tests {
 
     use super::*;
     use crate::import::ModelDescription;
-    use crate::observer::InstanceSetup;
+    use crate::observer::{InstanceSetup, RecordedConnection};
     use crate::scenario::TimeGrid;
 
-    fn setup(xml_variables: &str) -> RunSetup {
+    fn setup(xml_variables: &str, connections: Vec<RecordedConnection>) -> RunSetup {
         let xml = format!(
             r#"<fmiModelDescription fmiVersion="2.0" modelName="M" guid="g">
 <CoSimulation modelIdentifier="M"/><ModelVariables>{xml_variables}</ModelVariables></fmiModelDescription>"#
@@ -292,6 +223,7 @@ mod tests {
                 recorded: (0..md.variables.len()).collect(),
                 model_description: md,
             }],
+            connections,
             metadata: BTreeMap::new(),
         }
     }
@@ -308,55 +240,74 @@ mod tests {
         }
     }
 
-    #[test]
-    fn settling_time_is_the_last_time_outside_the_band() {
-        let mut o = SummaryObserver::new();
-        o.start(&setup(
-            r#"<ScalarVariable name="theta" valueReference="0" causality="output"><Real unit="rad"/></ScalarVariable>
-               <ScalarVariable name="z" valueReference="1" causality="output"><Real unit="m"/></ScalarVariable>
-               <ScalarVariable name="u" valueReference="2" causality="input"><Real start="0"/></ScalarVariable>"#,
-        ))
-        .unwrap();
-        feed(
-            &mut o,
-            &[
-                &[0.5, -2.0, 1.0],
-                &[-0.02, 1.0, -3.0],
-                &[0.005, 0.0, 0.0],
-                &[0.0, 0.0, 0.0],
-            ],
-        );
-        let s = o.summary().unwrap();
-        assert_eq!(s.fell, Some(false));
-        assert_eq!(s.settling, Some(Settling::At(1_000_000_000)));
-        assert_eq!(s.max_abs_z, Some(2.0));
-        assert_eq!(s.max_abs_u, Some(3.0));
-        assert_eq!(s.u.as_ref().unwrap().label, "m.u");
-        assert!(s.to_string().contains("settling time: 1 s"), "{s}");
+    const VARIABLES: &str = r#"
+        <ScalarVariable name="y" valueReference="0" causality="output"><Real unit="m"/></ScalarVariable>
+        <ScalarVariable name="w" valueReference="1" causality="output"><Real/></ScalarVariable>
+        <ScalarVariable name="u" valueReference="2" causality="input"><Real start="0"/></ScalarVariable>"#;
 
-        let mut o = SummaryObserver::new();
-        o.start(&setup(r#"<ScalarVariable name="theta" valueReference="0" causality="output"><Real/></ScalarVariable>"#))
-            .unwrap();
-        feed(&mut o, &[&[0.0], &[1.6], &[0.2]]);
-        let s = o.summary().unwrap();
-        assert_eq!(s.fell, Some(true));
-        assert_eq!(s.settling, Some(Settling::NotSettled));
-        let text = s.to_string();
-        assert!(text.contains("not settled"), "{text}");
-        assert!(text.contains("max |z|: cannot compute"), "{text}");
-        assert!(text.contains("max |u|: cannot compute"), "{text}");
+    fn slot(position: usize) -> Slot {
+        Slot {
+            instance: 0,
+            position,
+        }
     }
 
     #[test]
-    fn without_theta_nothing_is_invented() {
+    fn follows_the_connected_real_outputs_only() {
         let mut o = SummaryObserver::new();
-        o.start(&setup(r#"<ScalarVariable name="y" valueReference="0" causality="output"><Real/></ScalarVariable>"#))
-            .unwrap();
-        feed(&mut o, &[&[1.0]]);
+        let link = RecordedConnection {
+            from: slot(0),
+            to: slot(2),
+        };
+        o.start(&setup(VARIABLES, vec![link])).unwrap();
+        feed(
+            &mut o,
+            &[&[0.5, 9.0, 1.0], &[-2.0, 8.0, -3.0], &[1.5, 7.0, 0.0]],
+        );
+        o.finish(&RunEnd {
+            reason: EndReason::Completed,
+            points: 3,
+            last_time_ns: Some(2_000_000_000),
+        })
+        .unwrap();
         let s = o.summary().unwrap();
-        assert_eq!((s.fell, s.settling), (None, None));
+        assert_eq!(s.points, 3);
+        assert_eq!(s.outputs.len(), 1);
+        assert_eq!(s.outputs[0].label, "m.y");
+        assert_eq!(s.outputs[0].range, Some((-2.0, 1.5)));
         let text = s.to_string();
-        assert!(text.contains("fell: cannot compute"), "{text}");
-        assert!(text.contains("settling time: cannot compute"), "{text}");
+        assert!(text.contains("points:        3 (t = 0 s to 2 s)"), "{text}");
+        assert!(
+            text.contains("ended:         reached the stop time"),
+            "{text}"
+        );
+        assert!(text.contains("m.y  -2.0000 .. 1.5000 m"), "{text}");
+        assert!(!text.contains("m.w"), "{text}");
+    }
+
+    #[test]
+    fn without_connections_every_real_output_is_followed() {
+        let mut o = SummaryObserver::new();
+        o.start(&setup(VARIABLES, Vec::new())).unwrap();
+        feed(&mut o, &[&[1.0, 2.0, 0.0]]);
+        o.finish(&RunEnd {
+            reason: EndReason::EndedByFmu {
+                instance: "m".into(),
+                time_ns: 0,
+                message: "done".into(),
+            },
+            points: 1,
+            last_time_ns: Some(0),
+        })
+        .unwrap();
+        let s = o.summary().unwrap();
+        let labels: Vec<&str> = s.outputs.iter().map(|o| o.label.as_str()).collect();
+        assert_eq!(labels, ["m.y", "m.w"]);
+        let text = s.to_string();
+        assert!(text.contains("Real outputs (min .. max):"), "{text}");
+        assert!(
+            text.contains("ended:         `m` ended the run at t = 0 s (fmi2Discard with fmi2Terminated): done"),
+            "{text}"
+        );
     }
 }

@@ -12,7 +12,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};
 
-use harness::sweep::{GridMap, Law, Verdict};
+use an_choi::sweep::{GridMap, Law, Verdict};
 
 use crate::markdown::fixed;
 use crate::study::Trajectory;
@@ -494,7 +494,7 @@ impl Draw for RoaMap<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use harness::sweep::Outcome;
+    use an_choi::sweep::Outcome;
 
     /// A decaying swing and a fall, one per law.
     fn runs() -> Vec<Trajectory> {

@@ -28,9 +28,8 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use harness::Scenario;
-use harness::design_cmd::{DesignOptions, DesignReport, design};
-use harness::sweep::{Configuration, Criterion, GridAxes, GridMap, Law};
+use an_choi::design::{DesignOptions, DesignReport, design};
+use an_choi::sweep::{Configuration, Criterion, GridAxes, GridMap, Law};
 
 use study::{Boundary, BoundaryRequest, Candidate, Trajectory};
 
@@ -40,8 +39,8 @@ pub const COMMAND: &str = "cargo xtask reproduce";
 /// Errors of [`generate`] and [`Report::write`].
 #[derive(Debug)]
 pub enum Error {
-    /// A run or a sweep failed.
-    Harness(harness::Error),
+    /// A run, a sweep or a design failed.
+    Study(an_choi::Error),
     /// A figure could not be drawn.
     Plot(String),
     /// A file could not be read or written.
@@ -51,7 +50,7 @@ pub enum Error {
 impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Error::Harness(e) => write!(f, "{e}"),
+            Error::Study(e) => write!(f, "{e}"),
             Error::Plot(e) => write!(f, "drawing a figure: {e}"),
             Error::Io(path, e) => write!(f, "{}: {e}", path.display()),
         }
@@ -60,9 +59,15 @@ impl fmt::Display for Error {
 
 impl std::error::Error for Error {}
 
+impl From<an_choi::Error> for Error {
+    fn from(e: an_choi::Error) -> Self {
+        Error::Study(e)
+    }
+}
+
 impl From<harness::Error> for Error {
     fn from(e: harness::Error) -> Self {
-        Error::Harness(e)
+        Error::Study(e.into())
     }
 }
 
@@ -103,12 +108,12 @@ pub const RESOLUTION: f64 = 0.001;
 /// The 2-D grid of the near-continuous configuration (10 000 steps per run): 0.1 rad
 /// by 1 rad/s.
 pub const NEAR_CONTINUOUS_GRID: GridAxes = GridAxes {
-    theta0: harness::sweep::Axis {
+    theta0: an_choi::sweep::Axis {
         min: 0.0,
         max: 1.6,
         count: 17,
     },
-    theta_dot0: harness::sweep::Axis {
+    theta_dot0: an_choi::sweep::Axis {
         min: -8.0,
         max: 8.0,
         count: 17,
@@ -117,12 +122,12 @@ pub const NEAR_CONTINUOUS_GRID: GridAxes = GridAxes {
 
 /// The 2-D grid of the rig configuration (500 steps per run): 0.05 rad by 0.5 rad/s.
 pub const RIG_GRID: GridAxes = GridAxes {
-    theta0: harness::sweep::Axis {
+    theta0: an_choi::sweep::Axis {
         min: 0.0,
         max: 1.6,
         count: 33,
     },
-    theta_dot0: harness::sweep::Axis {
+    theta_dot0: an_choi::sweep::Axis {
         min: -8.0,
         max: 8.0,
         count: 33,
@@ -361,8 +366,7 @@ impl Phases {
 /// Computes everything the report shows.
 pub fn compute(options: &Options) -> Result<Results> {
     let mut phases = Phases::new(options.verbose);
-    let mut base = Scenario::builtin();
-    base.base_dir = options.root.clone();
+    let base = an_choi::scenario::builtin_in(&options.root);
     let criterion = Criterion::ISSUE;
     let design = design(&DesignOptions::default())?;
 

@@ -6,8 +6,8 @@
 
 use std::fmt::Write as _;
 
-use harness::design_cmd::format_complex;
-use harness::sweep::{Configuration, GridMap, Law, Outcome, Verdict};
+use an_choi::design::format_complex;
+use an_choi::sweep::{Configuration, GridMap, Law, Outcome, Verdict};
 use pendulum_model::control::ControllerConfig;
 use pendulum_model::design::Complex;
 use pendulum_model::plant::DEFAULT_MAX_SUBSTEP;
@@ -237,9 +237,9 @@ pub fn render(r: &Results) -> Result<Report> {
     let mut md = String::new();
     let criterion = &r.criterion;
     let loose = criterion.theta_tolerance;
-    let tight = harness::summary::SETTLING_BAND;
+    let tight = an_choi::summary::SETTLING_BAND;
     let controller = ControllerConfig::default();
-    let base = harness::Scenario::builtin();
+    let base = an_choi::scenario::builtin();
     let nc = study::find(&r.configurations, study::NEAR_CONTINUOUS);
     let nc_step = nc.step.unwrap_or(base.step);
 
@@ -264,8 +264,8 @@ pub fn render(r: &Results) -> Result<Report> {
          `target/fmu/NonlinearController.fmu`) and runs the `report` binary, which rewrites \
          `report/REPORT.md` and `report/figures/*.svg` and `*.png`. Every number below comes from closed-loop \
          co-simulations of the two FMUs by the harness master (`harness::Simulation`, through \
-         `harness::sweep::Engine` for the many runs), {} runs in all; the gains and eigenvalues \
-         come from `cosim design` (`harness::design_cmd`).\n",
+         `an_choi::sweep::Engine` for the many runs), {} runs in all; the gains and eigenvalues \
+         come from `cosim design` (`an_choi::design`).\n",
         crate::COMMAND,
         r.runs
     );
@@ -289,7 +289,7 @@ pub fn render(r: &Results) -> Result<Report> {
     );
     let _ = writeln!(
         md,
-        "**Success criterion** (`harness::sweep::Criterion::ISSUE`, the bounded criterion of the \
+        "**Success criterion** (`an_choi::sweep::Criterion::ISSUE`, the bounded criterion of the \
          sweep): a run succeeds when {}. Quoting the sweep's documentation: \"at every \
          communication point with `t >= {} s`\" for the final window, and \"The bounded criterion \
          counts the small limit cycles that encoder quantization causes as upright.\" Anything \
@@ -302,7 +302,7 @@ pub fn render(r: &Results) -> Result<Report> {
         "**Boundary** along `theta0` (with `theta_dot0 = 0`): the largest `theta0` such that every \
          tried `theta0'` in `(0, theta0]` succeeds: a scan of `(0, pi/2]` in steps of {} rad (the \
          sweep's default), then bisection of the first failing interval to {} rad. The search is the \
-         one of `harness::sweep::boundaries` with plain bisection, so that the last digit does not \
+         one of `an_choi::sweep::boundaries` with plain bisection, so that the last digit does not \
          depend on the number of cores. The discrepancy study scans in steps of {} rad.\n",
         MAIN_SCAN_STEP, RESOLUTION, STUDY_SCAN_STEP
     );
@@ -310,7 +310,7 @@ pub fn render(r: &Results) -> Result<Report> {
         md,
         "**Settling time**: the last communication point at which `|theta| > {loose} rad` (the \
          criterion's final band); in brackets, the same with `cosim run`'s summary band of \
-         {tight} rad (`harness::summary::SETTLING_BAND`). Both only for runs that succeed.\n"
+         {tight} rad (`an_choi::summary::SETTLING_BAND`). Both only for runs that succeed.\n"
     );
 
     // ---------------------------------------------------------------- configurations
@@ -337,7 +337,7 @@ pub fn render(r: &Results) -> Result<Report> {
     md.push_str("| claim | paper | ours | note |\n|---|---|---|---|\n");
     let eq27 = &r.design.models["eq27"];
     let unrounded = &r.design.models["unrounded"];
-    let eig = |m: &harness::design_cmd::ModelReport| -> Vec<Complex<f64>> {
+    let eig = |m: &an_choi::design::ModelReport| -> Vec<Complex<f64>> {
         let values: Vec<Complex<f64>> = m
             .eigenvalues
             .iter()
@@ -599,7 +599,7 @@ pub fn render(r: &Results) -> Result<Report> {
     md.push_str("## Regions of attraction in (θ0, dθ/dt(0))\n\n");
     md.push_str(
         "Each cell is one run from `(theta0, theta_dot0, 0, 0)`, judged by the criterion above \
-         (`harness::sweep::grid`). The cross marks the 1-D boundary of the claims table.\n\n",
+         (`an_choi::sweep::grid`). The cross marks the 1-D boundary of the claims table.\n\n",
     );
     md.push_str("| configuration | law | grid (θ0 × dθ/dt(0)) | runs | successes |\n|---|---|---|---|---|\n");
     for (axes, map) in &r.maps {

@@ -1,7 +1,7 @@
 //! Everything the report computes through the FMUs: boundaries, grids and recorded
 //! runs, on one [`Engine`].
 //!
-//! The 1-D boundary search is the one of [`harness::sweep`] (a scan of `theta0` over
+//! The 1-D boundary search is the one of [`an_choi::sweep`] (a scan of `theta0` over
 //! `(0, pi/2]`, then interval halving of the first failing interval down to 0.001
 //! rad), written here with plain bisection: `sweep::boundaries` tries several points
 //! per interval when it has more threads than intervals, so its last digit can depend
@@ -9,13 +9,13 @@
 
 use std::f64::consts::FRAC_PI_2;
 
+use an_choi::sweep::{
+    self, BoundarySettings, Cell, Configuration, Criterion, CriterionObserver, EarlyStop, Engine,
+    GridAxes, GridMap, Job, Law, Outcome, Settings, Shard, Unit, Verdict,
+};
 use harness::Scenario;
 use harness::import::Value;
-use harness::observer::{EndReason, MemoryRecorder};
-use harness::sweep::{
-    self, BoundarySettings, Cell, Configuration, Criterion, CriterionObserver, Engine, GridAxes,
-    GridMap, Job, Law, Outcome, Settings, Shard, Unit, Verdict,
-};
+use harness::observer::MemoryRecorder;
 
 use crate::Result;
 
@@ -499,24 +499,10 @@ pub fn trajectory(
         ("controller.nonlinear", Value::Boolean(law.is_nonlinear())),
     ])?;
     let mut recorder = MemoryRecorder::new();
-    let mut judge = CriterionObserver::new(*criterion);
+    // A fall decides the verdict: the stop hook ends the run there.
+    let mut judge = CriterionObserver::stopping(*criterion, EarlyStop::Fell);
     simulation.start(&mut [&mut recorder, &mut judge])?;
-    let result = loop {
-        match simulation.advance(&mut [&mut recorder, &mut judge]) {
-            Ok(true) if judge.decided() && fell(&judge.outcome(None)) => {
-                break Ok(EndReason::Interrupted);
-            }
-            Ok(true) => {}
-            Ok(false) => break Ok(EndReason::Completed),
-            Err(e) => break Err(e),
-        }
-    };
-    let reason = match &result {
-        Ok(r) => r.clone(),
-        Err(e) => EndReason::Failed(e.to_string()),
-    };
-    // The verdict is decided: ending the run cannot change it.
-    let _ = simulation.finish(&mut [&mut recorder, &mut judge], reason);
+    let result = simulation.run(&mut [&mut recorder, &mut judge]);
     let outcome = judge.outcome(result.as_ref().err());
     let column = |name: &str| recorder.reals(name).unwrap_or_default();
     Ok(Trajectory {

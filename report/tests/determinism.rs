@@ -1,12 +1,11 @@
 //! The boundary search gives the same numbers on any number of threads.
 
-use harness::sweep::Law;
+use an_choi::sweep::Law;
 use report::study::{self, BoundaryRequest};
 
 #[test]
 fn boundaries_do_not_depend_on_the_thread_count() {
-    let mut base = harness::Scenario::builtin();
-    base.base_dir = report::workspace_root();
+    let base = an_choi::scenario::builtin_in(&report::workspace_root());
     let configurations = study::main_configurations();
     let rig = configurations
         .iter()

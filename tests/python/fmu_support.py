@@ -276,8 +276,8 @@ def assert_logged(instance: str, since: int, *keywords: str) -> LogMessage:
 
 # -------------------------------------------------------------------- the master
 def run_cosim(args: list[str], timeout: float = 3600.0) -> subprocess.CompletedProcess:
-    """`cargo run --release -q -p harness --bin cosim -- ARGS` in the repository root."""
-    cmd = ["cargo", "run", "--release", "-q", "-p", "harness", "--bin", "cosim", "--", *args]
+    """`cargo run --release -q -p cosim -- ARGS` in the repository root."""
+    cmd = ["cargo", "run", "--release", "-q", "-p", "cosim", "--", *args]
     return subprocess.run(cmd, cwd=REPO_ROOT, capture_output=True, text=True, timeout=timeout)
 
 

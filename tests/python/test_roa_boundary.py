@@ -104,7 +104,7 @@ def test_rig_boundary_agrees_with_scipy_bisection(tmp_path):
     # The FMU sweep runs in the background while the Python reference computes.
     proc = subprocess.Popen(
         [
-            "cargo", "run", "--release", "-q", "-p", "harness", "--bin", "cosim", "--",
+            "cargo", "run", "--release", "-q", "-p", "cosim", "--",
             "sweep", "--config", "rig", "--law", "both", "--out", str(out),
         ],
         cwd=REPO_ROOT,

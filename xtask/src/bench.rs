@@ -29,7 +29,7 @@ use std::path::Path;
 use std::process::{Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
-use harness::bench::{Timing, format_duration, format_percent, median, verdict};
+use an_choi::bench::{Timing, format_duration, format_percent, median, verdict};
 use serde_json::Value;
 
 use super::{Result, build_cosim, package_fmus, python_venv, workspace_root};

@@ -7,7 +7,7 @@
 //! - `<Model_Name>_in.csv`: the input signals (both FMUs have inputs), one row per
 //!   communication point;
 //! - `<Model_Name>_ref.csv`: the reference result, computed by the harness running the
-//!   FMU alone with those inputs ([`harness::crosscheck::reference_run`]);
+//!   FMU alone with those inputs ([`an_choi::crosscheck::reference_run`]);
 //! - `<Model_Name>_ref.opt`: `StartTime`, `StopTime`, `StepSize`, `RelTol`;
 //! - `ReadMe.txt`: what the FMU is and how the reference was made.
 //!
@@ -18,7 +18,7 @@
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
-use harness::crosscheck::{Table, ref_opt, reference_run};
+use an_choi::crosscheck::{Table, ref_opt, reference_run};
 use harness::scenario::TimeGrid;
 
 /// The tool name in the cross-check tree.

@@ -50,6 +50,8 @@ const FMI2_MODEL_EXCHANGE: c_int = 0;
 const FMI2_CO_SIMULATION: c_int = 1;
 /// `fmi2LastSuccessfulTime` of `fmi2StatusKind`.
 const FMI2_LAST_SUCCESSFUL_TIME: c_int = 2;
+/// `fmi2StatusKind` `fmi2Terminated`.
+const FMI2_TERMINATED: c_int = 3;
 
 /// The logger as this crate defines it: the five named parameters of the C
 /// prototype (see the module documentation about the variadic tail).
@@ -716,6 +718,24 @@ impl Instance {
             )
         };
         (Status::from_raw(raw) == Status::Ok).then_some(value)
+    }
+
+    /// `fmi2GetBooleanStatus(fmi2Terminated)`, after a discarded step: whether the
+    /// FMU asks the master to end the simulation. `false` when the FMU cannot say.
+    pub fn terminated_by_fmu(&mut self) -> bool {
+        if self.guard("fmi2GetBooleanStatus").is_err() {
+            return false;
+        }
+        let mut value = FMI2_FALSE;
+        // SAFETY: a live component and a valid out-pointer.
+        let raw = unsafe {
+            (self.library.functions.get_boolean_status)(
+                self.component(),
+                FMI2_TERMINATED,
+                &mut value,
+            )
+        };
+        Status::from_raw(raw) == Status::Ok && value != FMI2_FALSE
     }
 
     /// `fmi2Terminate`, if the instance is initialized (after `fmi2Error`, or before

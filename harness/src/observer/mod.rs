@@ -7,7 +7,8 @@
 //! the end, also when the run stops early.
 //!
 //! Provided observers: [`McapWriter`], [`CsvWriter`], [`MemoryRecorder`] (for tests)
-//! and [`SummaryObserver`](crate::summary::SummaryObserver).
+//! and [`SummaryObserver`](crate::summary::SummaryObserver). An observer may also end
+//! a run early through its stop hook, [`Observer::stop_requested`].
 
 mod csv;
 mod mcap;
@@ -28,6 +29,8 @@ pub struct RunSetup {
     pub grid: TimeGrid,
     /// The instances, in the order of [`Point::values`].
     pub instances: Vec<InstanceSetup>,
+    /// The scenario's connections, in exchange order, as positions in a [`Point`].
+    pub connections: Vec<RecordedConnection>,
     /// Facts about the run for the record: `scenario` (the resolved scenario as
     /// TOML), `harness_version`, and `guid.<instance>` for every instance.
     pub metadata: BTreeMap<String, String>,
@@ -59,6 +62,24 @@ impl InstanceSetup {
     }
 }
 
+/// Where a recorded variable's value is in a [`Point`]: `values[instance][position]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Slot {
+    /// The instance, as in [`RunSetup::instances`].
+    pub instance: usize,
+    /// The position in [`InstanceSetup::recorded`].
+    pub position: usize,
+}
+
+/// One connection: an output that feeds an input.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RecordedConnection {
+    /// The output.
+    pub from: Slot,
+    /// The input it sets.
+    pub to: Slot,
+}
+
 /// The values at one communication point.
 #[derive(Debug, Clone, Copy)]
 pub struct Point<'a> {
@@ -69,6 +90,13 @@ pub struct Point<'a> {
     /// Per instance (as in [`RunSetup::instances`]), the recorded values in the order
     /// of [`InstanceSetup::recorded`].
     pub values: &'a [Vec<Value>],
+}
+
+impl Point<'_> {
+    /// The value in one slot.
+    pub fn value(&self, slot: Slot) -> Option<&Value> {
+        self.values.get(slot.instance)?.get(slot.position)
+    }
 }
 
 /// One log message, stamped with the communication point it arose at.
@@ -87,10 +115,55 @@ pub struct LogEntry<'a> {
 pub enum EndReason {
     /// Every point up to the stop time was recorded.
     Completed,
+    /// An FMU ended the run: its `fmi2DoStep` returned `fmi2Discard` and
+    /// `fmi2GetBooleanStatus(fmi2Terminated)` said true. The point at its
+    /// `fmi2LastSuccessfulTime` was exchanged and recorded (unless it was the point the
+    /// step started from, recorded already), and every instance was terminated: a
+    /// normal end, as in FMPy and `fmusim`.
+    EndedByFmu {
+        /// The instance that ended the run.
+        instance: String,
+        /// Its last successful time, ns: the time of the last recorded point.
+        time_ns: u64,
+        /// What it said (its last log message, or the status it returned).
+        message: String,
+    },
+    /// An observer's [`stop_requested`](Observer::stop_requested) hook ended the run
+    /// after a point (a sweep's criterion, once its verdict is certain).
+    StoppedByObserver,
     /// A stop was requested (Ctrl-C) and honoured at the next step.
     Interrupted,
     /// An FMU call failed or a value was unusable; the text is the error.
     Failed(String),
+}
+
+impl EndReason {
+    /// Whether the run ended without an error (every reason but
+    /// [`Failed`](Self::Failed)).
+    pub fn is_success(&self) -> bool {
+        !matches!(self, EndReason::Failed(_))
+    }
+}
+
+impl std::fmt::Display for EndReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            EndReason::Completed => write!(f, "reached the stop time"),
+            EndReason::EndedByFmu {
+                instance,
+                time_ns,
+                message,
+            } => write!(
+                f,
+                "`{instance}` ended the run at t = {} s (fmi2Discard with fmi2Terminated): {}",
+                crate::time::format_seconds(*time_ns),
+                message.replace('\n', " ")
+            ),
+            EndReason::StoppedByObserver => write!(f, "stopped by an observer"),
+            EndReason::Interrupted => write!(f, "interrupted"),
+            EndReason::Failed(message) => write!(f, "error: {}", message.replace('\n', " ")),
+        }
+    }
 }
 
 /// The end of a run, as told to [`Observer::finish`] and returned by
@@ -124,6 +197,13 @@ pub trait Observer {
     fn finish(&mut self, end: &RunEnd) -> Result<()> {
         let _ = end;
         Ok(())
+    }
+
+    /// The stop hook: asked after every recorded point but the last; `true` ends the
+    /// run there ([`EndReason::StoppedByObserver`]), as a criterion does once its
+    /// verdict cannot change. Never by default.
+    fn stop_requested(&self) -> bool {
+        false
     }
 }
 
@@ -163,7 +243,7 @@ impl MemoryRecorder {
         Self::default()
     }
 
-    /// The values of one column (`"plant.theta"`).
+    /// The values of one column (`"source.x"`).
     pub fn column(&self, name: &str) -> Option<Vec<&Value>> {
         let i = self.columns.iter().position(|c| c == name)?;
         Some(self.rows.iter().map(|row| &row[i]).collect())

@@ -7,14 +7,14 @@ use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+use an_choi::scenario::BUILTIN_TOML;
 use harness::Scenario;
-use harness::scenario::BUILTIN_TOML;
 
-/// The workspace root (`harness/..`).
+/// The workspace root (`cosim/..`).
 pub fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .parent()
-        .expect("harness/ has a parent")
+        .expect("cosim/ has a parent")
         .to_owned()
 }
 
@@ -42,7 +42,7 @@ pub fn controller() -> PathBuf {
 }
 
 /// The built-in scenario, with paths resolved against the workspace root (tests run
-/// in `harness/`).
+/// in `cosim/`).
 pub fn default_scenario() -> Scenario {
     plant();
     controller();

@@ -6,11 +6,11 @@ mod common;
 
 use std::path::Path;
 
+use an_choi::sweep::{self, BoundarySettings, Criterion, Engine, Job, Law, Settings, Verdict};
 use common::*;
 use harness::import::Value;
 use harness::observer::EndReason;
 use harness::scenario::Override;
-use harness::sweep::{self, BoundarySettings, Criterion, Engine, Job, Law, Settings, Verdict};
 use harness::{MemoryRecorder, Simulation};
 
 fn rig_engine(criterion: Criterion, early_stop: bool) -> Engine {
@@ -124,15 +124,24 @@ fn a_run_an_fmu_stops_is_a_failure() {
 fn reset_reruns_equal_fresh_runs() {
     let scenario = default_scenario();
     let mut reused = Simulation::new(&scenario).unwrap();
-    // A failed run first (the linear loop from 1.3 rad is discarded at ~0.8 s).
+    // A run the plant ends first (the linear loop from 1.3 rad diverges until the
+    // plant discards the step from 0.78 s, with fmi2Terminated).
     reused
         .reset(&[
             ("plant.theta0", Value::Real(1.3)),
             ("controller.nonlinear", Value::Boolean(false)),
         ])
         .unwrap();
-    let err = reused.run(&mut []).unwrap_err().to_string();
-    assert!(err.contains("fmi2Discard"), "{err}");
+    let end = reused.run(&mut []).unwrap();
+    match &end.reason {
+        EndReason::EndedByFmu {
+            instance, message, ..
+        } => {
+            assert_eq!(instance, "plant");
+            assert!(message.contains("non-finite"), "{message}");
+        }
+        other => panic!("{other:?}"),
+    }
     for (theta0, nonlinear) in [(0.7, true), (0.3, false), (0.7, true)] {
         reused
             .reset(&[

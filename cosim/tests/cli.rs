@@ -60,7 +60,7 @@ fn the_summary_falls_back_to_an_input_named_u() {
     std::fs::write(
         &scenario,
         format!(
-            "step = 0.02\nstop_time = 0.1\n[fmus.cart]\npath = {:?}\nstart = {{ theta0 = 0.1 }}\n",
+            "step = 0.02\nstop_time = 0.1\nstudy = \"an-choi\"\n[fmus.cart]\npath = {:?}\nstart = {{ theta0 = 0.1 }}\n",
             plant().to_str().unwrap()
         ),
     )
@@ -75,6 +75,42 @@ fn the_summary_falls_back_to_an_input_named_u() {
     let text = stdout(&o);
     assert!(text.contains("fell:          no"), "{text}");
     assert!(text.contains("max |u|:       0.0000 V (cart.u)"), "{text}");
+}
+
+#[test]
+fn a_scenario_of_no_study_gets_the_general_summary_only() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = dir.path().join("plant-only.toml");
+    std::fs::write(
+        &scenario,
+        format!(
+            "step = 0.02\nstop_time = 0.1\n[fmus.cart]\npath = {:?}\nstart = {{ theta0 = 0.1 }}\n",
+            plant().to_str().unwrap()
+        ),
+    )
+    .unwrap();
+    let o = cosim(&[
+        "run",
+        arg(&scenario),
+        "--out",
+        arg(&dir.path().join("r.mcap")),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(
+        text.contains("points:        6 (t = 0 s to 0.1 s)"),
+        "{text}"
+    );
+    assert!(
+        text.contains("ended:         reached the stop time"),
+        "{text}"
+    );
+    // No connections: every Real output is followed.
+    assert!(text.contains("Real outputs (min .. max):"), "{text}");
+    assert!(text.contains("cart.theta"), "{text}");
+    for line in ["fell:", "settling time:", "max |z|:", "max |u|:"] {
+        assert!(!text.contains(line), "{text}");
+    }
 }
 
 #[test]
@@ -132,8 +168,10 @@ fn an_fmu_error_stops_the_run_and_the_mcap_is_finished() {
 }
 
 #[test]
-fn a_discarded_step_stops_the_run_at_that_time() {
-    // An absurd gain drives the plant's state to overflow; the plant discards the step.
+fn a_plant_that_ends_the_run_ends_it_normally() {
+    // An absurd gain drives the plant's state to overflow: the plant discards the
+    // step with fmi2Terminated, which ends the run normally at its last successful
+    // time (the start of that step), as in FMPy.
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("discard.mcap");
     let o = cosim(&[
@@ -143,16 +181,26 @@ fn a_discarded_step_stops_the_run_at_that_time() {
         "--set",
         "controller.gain_scale=1e300",
     ]);
-    let err = one_line_error(&o);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
     assert!(
-        err.contains("fmi2Discard") || err.contains("is inf") || err.contains("is NaN"),
-        "{err}"
+        text.contains("ended:         `plant` ended the run at t = 0 s (fmi2Discard with fmi2Terminated): fmi2DoStep: step from t=0 s failed: the state became non-finite"),
+        "{text}"
     );
     let mcap = read_mcap(&out);
-    let n = mcap.topics["/plant"].len();
-    assert!((1..501).contains(&n), "{n} points");
-    // The summary of the points up to the failure is still printed.
-    assert!(stdout(&o).contains("max |u|:"), "{}", stdout(&o));
+    assert_eq!(mcap.topics["/plant"].len(), 1);
+    // The pendulum lines still follow for the study's scenario.
+    assert!(text.contains("max |u|:"), "{text}");
+    // The end is in the log too.
+    let log = &mcap.topics["/log"];
+    assert!(
+        log.iter().any(|m| m.json["name"] == "cosim"
+            && m.json["message"]
+                .as_str()
+                .unwrap()
+                .contains("run ended: `plant` ended the run")),
+        "{log:?}"
+    );
 }
 
 #[test]

@@ -1,4 +1,8 @@
-//! `cosim`: run FMI 2.0 Co-Simulation scenarios, log them to MCAP, and inspect FMUs.
+//! `cosim`: run FMI 2.0 Co-Simulation scenarios, log them to MCAP, and inspect FMUs;
+//! and the An & Choi study's commands (`design`, `sweep`, `merge`, `bench`).
+//!
+//! The binary is the wiring: the general master is the `harness` library, the study
+//! is the `an-choi` library, and the argument parsing and progress bars live here.
 //!
 //! ```text
 //! cosim run [SCENARIO.toml] [--out FILE.mcap] [--csv FILE.csv]
@@ -12,8 +16,12 @@
 //! cosim bench [--runs N] [--warmup N] [--json]
 //! ```
 //!
-//! Exit status: 0 on success, 1 on any error (one line on stderr), 2 for a usage
-//! error, 130 when interrupted by Ctrl-C (the output files are complete).
+//! Exit status: 0 on success (also when an FMU ended the run, with `fmi2Discard` and
+//! `fmi2Terminated`), 1 on any error (one line on stderr), 2 for a usage error, 130
+//! when interrupted by Ctrl-C (the output files are complete).
+
+mod design_cmd;
+mod sweep_cmd;
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -22,14 +30,13 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
+use an_choi::{PendulumSummaryObserver, Result};
 use clap::{Parser, Subcommand};
 use harness::import::{Limits, Status, unpack};
 use harness::observer::{EndReason, LogEntry, Point, RunEnd, RunSetup};
 use harness::scenario::Override;
 use harness::time::format_seconds;
-use harness::{
-    CsvWriter, Error, McapWriter, Observer, Result, Scenario, Simulation, SummaryObserver,
-};
+use harness::{CsvWriter, Error, McapWriter, Observer, Scenario, Simulation, SummaryObserver};
 
 /// Runs FMI 2.0 Co-Simulation FMUs with a fixed communication step and logs to MCAP.
 #[derive(Debug, Parser)]
@@ -94,12 +101,12 @@ enum Command {
         json: bool,
     },
     /// Gains for the linear model of eq (26): Ackermann (eq 29) and LQR.
-    Design(harness::design_cmd::DesignArgs),
+    Design(design_cmd::DesignArgs),
     /// Region of attraction through the FMUs: the boundary along theta0 (1-D) or a
     /// theta0 x theta_dot0 grid (2-D), in parallel.
-    Sweep(harness::sweep_cmd::SweepArgs),
+    Sweep(sweep_cmd::SweepArgs),
     /// Join the parts of a sweep run with --shard.
-    Merge(harness::sweep_cmd::MergeArgs),
+    Merge(sweep_cmd::MergeArgs),
     /// Show an FMU's model information, capabilities and variables.
     Info {
         /// The `.fmu` file.
@@ -124,15 +131,15 @@ enum Command {
 struct WarningPrinter;
 
 impl Observer for WarningPrinter {
-    fn start(&mut self, _setup: &RunSetup) -> Result<()> {
+    fn start(&mut self, _setup: &RunSetup) -> harness::Result<()> {
         Ok(())
     }
 
-    fn record(&mut self, _point: &Point<'_>) -> Result<()> {
+    fn record(&mut self, _point: &Point<'_>) -> harness::Result<()> {
         Ok(())
     }
 
-    fn log(&mut self, entry: &LogEntry<'_>) -> Result<()> {
+    fn log(&mut self, entry: &LogEntry<'_>) -> harness::Result<()> {
         if entry.message.status == Status::Warning && entry.instance != "cosim" {
             let m = entry.message;
             let category = if m.category.is_empty() {
@@ -170,13 +177,13 @@ impl Progress {
 }
 
 impl Observer for Progress {
-    fn start(&mut self, setup: &RunSetup) -> Result<()> {
+    fn start(&mut self, setup: &RunSetup) -> harness::Result<()> {
         self.total = setup.grid.steps + 1;
         self.started = Instant::now();
         Ok(())
     }
 
-    fn record(&mut self, point: &Point<'_>) -> Result<()> {
+    fn record(&mut self, point: &Point<'_>) -> harness::Result<()> {
         if self.bar.is_none() && self.started.elapsed() > Duration::from_millis(500) {
             let bar = indicatif::ProgressBar::new(self.total);
             if let Ok(style) = indicatif::ProgressStyle::with_template(
@@ -193,7 +200,7 @@ impl Observer for Progress {
         Ok(())
     }
 
-    fn finish(&mut self, _end: &RunEnd) -> Result<()> {
+    fn finish(&mut self, _end: &RunEnd) -> harness::Result<()> {
         if let Some(bar) = self.bar.take() {
             bar.finish_and_clear();
         }
@@ -201,7 +208,7 @@ impl Observer for Progress {
     }
 }
 
-fn parse_time(option: &'static str, text: &str) -> Result<f64> {
+fn parse_time(option: &'static str, text: &str) -> harness::Result<f64> {
     text.trim()
         .parse::<f64>()
         .ok()
@@ -237,7 +244,7 @@ fn run(
     let given = scenario.is_some() || !set.is_empty() || stop_time.is_some() || step.is_some();
     let mut scenario = match &scenario {
         Some(path) => Scenario::from_file(path)?,
-        None => Scenario::builtin(),
+        None => an_choi::scenario::builtin(),
     };
     for arg in &set {
         scenario.overrides.push(Override::parse(arg)?);
@@ -271,7 +278,8 @@ fn run(
                     "before t = {} s, where the resumed run starts",
                     format_seconds(saved.time_ns)
                 ),
-            });
+            }
+            .into());
         }
         simulation.save_states_at(k)?;
     }
@@ -287,12 +295,18 @@ fn run(
     let mut mcap = McapWriter::create(&out)?;
     let mut csv_writer = csv.as_deref().map(CsvWriter::create).transpose()?;
     let mut summary = SummaryObserver::new();
+    // The study's own lines, for the study's scenarios only.
+    let mut pendulum =
+        an_choi::scenario::is_study(simulation.scenario()).then(PendulumSummaryObserver::new);
     let mut warnings = WarningPrinter;
     let mut progress = std::io::stderr().is_terminal().then(Progress::new);
 
     let mut observers: Vec<&mut dyn Observer> = vec![&mut mcap, &mut summary, &mut warnings];
     if let Some(c) = csv_writer.as_mut() {
         observers.push(c);
+    }
+    if let Some(p) = pendulum.as_mut() {
+        observers.push(p);
     }
     if let Some(p) = progress.as_mut() {
         observers.push(p);
@@ -326,6 +340,9 @@ fn run(
         && s.points > 0
     {
         println!("{s}");
+        if let Some(p) = pendulum.as_ref().and_then(PendulumSummaryObserver::summary) {
+            println!("{p}");
+        }
     }
     let end = result?;
     let mut written = vec![out.display().to_string()];
@@ -360,12 +377,12 @@ fn linearize(fmu: PathBuf, at: Vec<String>, json: bool) -> Result<()> {
 }
 
 fn bench(runs: usize, warmup: usize, json: bool) -> Result<()> {
-    let options = harness::bench::BenchOptions {
+    let options = an_choi::bench::BenchOptions {
         runs,
         warmup,
         ..Default::default()
     };
-    let report = harness::bench::run(&options)?;
+    let report = an_choi::bench::run(&options)?;
     if json {
         println!("{}", report.to_json());
     } else {
@@ -443,9 +460,9 @@ fn main() -> ExitCode {
         }
         Command::Linearize { fmu, at, json } => linearize(fmu, at, json).map(|()| None),
         Command::Info { fmu } => info(fmu).map(|()| None),
-        Command::Design(args) => harness::design_cmd::main(args).map(|()| None),
-        Command::Sweep(args) => harness::sweep_cmd::sweep(args).map(|()| None),
-        Command::Merge(args) => harness::sweep_cmd::merge(args).map(|()| None),
+        Command::Design(args) => design_cmd::main(args).map(|()| None),
+        Command::Sweep(args) => sweep_cmd::sweep(args).map(|()| None),
+        Command::Merge(args) => sweep_cmd::merge(args).map(|()| None),
         Command::Bench { runs, warmup, json } => bench(runs, warmup, json).map(|()| None),
     };
     match result {

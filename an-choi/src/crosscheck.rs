@@ -30,10 +30,10 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use crate::error::{Error, Result};
-use crate::import::{Causality, Fmu, VarType};
-use crate::scenario::TimeGrid;
-use crate::time::to_seconds;
+use crate::error::Result;
+use harness::import::{Causality, Fmu, VarType};
+use harness::scenario::TimeGrid;
+use harness::time::to_seconds;
 
 /// Real-valued signals at the communication points of a grid.
 #[derive(Debug, Clone, PartialEq)]
@@ -110,7 +110,7 @@ pub fn ref_opt(grid: &TimeGrid, rel_tol: f64) -> String {
 /// sampled as the [module documentation](self) describes. Start values are the
 /// FMU's defaults.
 pub fn reference_run(path: &Path, grid: &TimeGrid, inputs: &Table) -> Result<Table> {
-    let bad = |message: String| Error::Unsupported {
+    let bad = |message: String| harness::Error::Unsupported {
         fmu: path.to_owned(),
         reason: format!("cross-check reference: {message}"),
     };
@@ -118,9 +118,9 @@ pub fn reference_run(path: &Path, grid: &TimeGrid, inputs: &Table) -> Result<Tab
     let md = fmu.model_description_arc();
     let expected: Vec<u64> = (0..=grid.steps).map(|k| grid.time_ns(k)).collect();
     if inputs.times_ns != expected {
-        return Err(bad(
-            "the input table must have one row per communication point".to_string(),
-        ));
+        return Err(
+            bad("the input table must have one row per communication point".to_string()).into(),
+        );
     }
     let mut input_vrs = Vec::new();
     let mut input_columns = Vec::new();
@@ -129,7 +129,7 @@ pub fn reference_run(path: &Path, grid: &TimeGrid, inputs: &Table) -> Result<Tab
             continue;
         }
         if v.var_type != VarType::Real {
-            return Err(bad(format!("input `{}` is not a Real", v.name)));
+            return Err(bad(format!("input `{}` is not a Real", v.name)).into());
         }
         let j = inputs
             .names
@@ -143,9 +143,9 @@ pub fn reference_run(path: &Path, grid: &TimeGrid, inputs: &Table) -> Result<Tab
         md.variable(n)
             .is_none_or(|(_, v)| v.causality != Causality::Input)
     }) {
-        return Err(bad(format!("`{extra}` in the input table is not an input")));
+        return Err(bad(format!("`{extra}` in the input table is not an input")).into());
     }
-    let outputs: Vec<&crate::import::ScalarVariable> = md
+    let outputs: Vec<&harness::import::ScalarVariable> = md
         .outputs
         .iter()
         .map(|u| &md.variables[u.variable])
@@ -154,12 +154,12 @@ pub fn reference_run(path: &Path, grid: &TimeGrid, inputs: &Table) -> Result<Tab
     let output_vrs: Vec<u32> = outputs.iter().map(|v| v.value_reference).collect();
 
     let mut instance = fmu.instantiate("reference", false)?;
-    let set_inputs = |instance: &mut crate::import::Instance, k: usize| {
+    let set_inputs = |instance: &mut harness::import::Instance, k: usize| {
         let values: Vec<f64> = input_columns.iter().map(|&j| inputs.rows[k][j]).collect();
         instance.set_real(&input_vrs, &values)
     };
     let mut rows = Vec::with_capacity(expected.len());
-    let mut read = |instance: &mut crate::import::Instance| -> Result<()> {
+    let mut read = |instance: &mut harness::import::Instance| -> Result<()> {
         let mut row = vec![0.0; output_vrs.len()];
         instance.get_real(&output_vrs, &mut row)?;
         rows.push(row);

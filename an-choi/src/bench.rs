@@ -47,11 +47,11 @@ use pendulum_model::plant::{CartPendulum, State};
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::import::Fmu;
-use crate::master::Simulation;
-use crate::observer::{EndReason, McapWriter, MemoryRecorder};
-use crate::scenario::{Scenario, TimeGrid};
-use crate::time::to_seconds;
+use harness::import::Fmu;
+use harness::master::Simulation;
+use harness::observer::{EndReason, McapWriter, MemoryRecorder};
+use harness::scenario::{Scenario, TimeGrid};
+use harness::time::to_seconds;
 
 /// The initial angle of the built-in scenario (`start = { theta0 = 1.0 }`), rad.
 pub const DEFAULT_THETA0: f64 = 1.0;
@@ -599,11 +599,12 @@ fn back_to_back(
 /// Runs the benchmark; see the [module documentation](self).
 pub fn run(options: &BenchOptions) -> Result<BenchReport> {
     if options.runs == 0 {
-        return Err(Error::Argument {
+        return Err(harness::Error::Argument {
             option: "--runs",
             value: "0".to_string(),
             message: "at least one run is needed".to_string(),
-        });
+        }
+        .into());
     }
     let scenario = Scenario::from_toml_str(
         crate::scenario::BUILTIN_TOML,
@@ -617,7 +618,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchReport> {
     }
     let (trajectory, mut fmus) = check_trajectory(&scenario, fmus)?;
 
-    let temp = tempfile::tempdir().map_err(|e| Error::io(std::env::temp_dir(), e))?;
+    let temp = tempfile::tempdir().map_err(|e| harness::Error::io(std::env::temp_dir(), e))?;
     let mcap_path = temp.path().join("bench.mcap");
 
     let mut direct = Vec::with_capacity(options.runs);
@@ -666,7 +667,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchReport> {
         back_to_back(&scenario, grid, fmus, options.runs)?;
     drop(fmus);
     let reference = reference.unwrap_or_default();
-    let from_file = std::fs::read(&mcap_path).map_err(|e| Error::io(&mcap_path, e))?;
+    let from_file = std::fs::read(&mcap_path).map_err(|e| harness::Error::io(&mcap_path, e))?;
     mcap_deterministic &= from_file == reference;
     if !mcap_deterministic {
         return Err(bench_error(
@@ -718,7 +719,7 @@ mod tests {
 
     #[test]
     fn the_direct_loop_settles_the_pendulum() {
-        let grid = Scenario::builtin().time_grid().unwrap();
+        let grid = crate::scenario::builtin().time_grid().unwrap();
         let mut points = 0;
         let end = direct_closed_loop(grid, |_, _| points += 1).unwrap();
         assert_eq!(points, 501);

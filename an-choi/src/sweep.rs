@@ -53,10 +53,10 @@
 //! report missing or duplicate ones.
 //!
 //! ```no_run
-//! use harness::sweep::{self, Engine, Law, Settings};
+//! use an_choi::sweep::{self, Engine, Law, Settings};
 //!
-//! # fn main() -> harness::Result<()> {
-//! let settings = Settings::new(harness::Scenario::builtin());
+//! # fn main() -> an_choi::Result<()> {
+//! let settings = Settings::new(an_choi::scenario::builtin());
 //! let engine = Engine::new(settings, sweep::configurations(), None)?;
 //! let units = engine.units(&[Law::Linear, Law::Nonlinear]);
 //! let found = sweep::boundaries(&engine, &units, &Default::default(), &())?;
@@ -77,11 +77,11 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::import::Value;
-use crate::master::{HARNESS_VERSION, Simulation};
-use crate::observer::{EndReason, Observer, Point, RunSetup};
-use crate::scenario::{Override, Scenario, did_you_mean};
-use crate::time::{NANOS_PER_SECOND, to_seconds};
+use harness::import::Value;
+use harness::master::{HARNESS_VERSION, Simulation};
+use harness::observer::{EndReason, Observer, Point, RunSetup};
+use harness::scenario::{Override, Scenario, did_you_mean};
+use harness::time::{NANOS_PER_SECOND, to_seconds};
 
 /// The plant's instance name: the criterion reads `plant.theta` and `plant.z`.
 pub const PLANT: &str = "plant";
@@ -128,11 +128,12 @@ impl Law {
             "linear" => Ok(vec![Law::Linear]),
             "nonlinear" => Ok(vec![Law::Nonlinear]),
             "both" => Ok(Law::BOTH.to_vec()),
-            _ => Err(Error::Argument {
+            _ => Err(harness::Error::Argument {
                 option: "--law",
                 value: text.to_string(),
                 message: "expected `linear`, `nonlinear` or `both`".to_string(),
-            }),
+            }
+            .into()),
         }
     }
 }
@@ -195,7 +196,7 @@ impl Configuration {
                     .iter_mut()
                     .find(|c| c.from == source && c.to == target)
                     .ok_or_else(|| {
-                        Error::scenario(
+                        harness::Error::scenario(
                             format!("configuration {}", self.name),
                             format!("the scenario has no connection {source} -> {target}"),
                         )
@@ -264,7 +265,7 @@ pub fn select_configurations(names: &[String]) -> Result<Vec<Configuration>> {
                 wanted.insert(name.to_string());
             } else {
                 let names: Vec<&str> = known.iter().map(|c| c.name.as_str()).collect();
-                return Err(Error::Argument {
+                return Err(harness::Error::Argument {
                     option: "--config",
                     value: name.to_string(),
                     message: format!(
@@ -272,7 +273,8 @@ pub fn select_configurations(names: &[String]) -> Result<Vec<Configuration>> {
                         did_you_mean(name, names.iter().copied()),
                         names.join(", ")
                     ),
-                });
+                }
+                .into());
             }
         }
     }
@@ -402,27 +404,46 @@ impl fmt::Display for Outcome {
     }
 }
 
+/// When a [`CriterionObserver`] ends a run through the master's stop hook.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EarlyStop {
+    /// Never: the run goes on to its end.
+    Never,
+    /// As soon as the verdict is certain (the first point that breaks the criterion).
+    Decided,
+    /// As soon as the pendulum has fallen.
+    Fell,
+}
+
 /// Applies a [`Criterion`] to a run: reads `plant.theta` and `plant.z` at every point.
 ///
 /// After [`finish`](Observer::finish) (or at any time), [`outcome`](Self::outcome)
-/// gives the result; [`decided`](Self::decided) says when a run may be stopped.
+/// gives the result; [`decided`](Self::decided) says when a run may be stopped, and
+/// the observer's stop hook stops it then as [`EarlyStop`] says.
 #[derive(Debug, Clone)]
 pub struct CriterionObserver {
     criterion: Criterion,
+    early_stop: EarlyStop,
     theta: (usize, usize),
     z: (usize, usize),
     window_start_ns: u64,
     stop_ns: u64,
     last_ns: Option<u64>,
     failure: Option<(Verdict, u64)>,
-    end: Option<crate::observer::RunEnd>,
+    end: Option<harness::observer::RunEnd>,
 }
 
 impl CriterionObserver {
-    /// An observer for `criterion`.
+    /// An observer for `criterion` that never stops a run.
     pub fn new(criterion: Criterion) -> CriterionObserver {
+        CriterionObserver::stopping(criterion, EarlyStop::Never)
+    }
+
+    /// An observer for `criterion` that stops a run as `early_stop` says.
+    pub fn stopping(criterion: Criterion, early_stop: EarlyStop) -> CriterionObserver {
         CriterionObserver {
             criterion,
+            early_stop,
             theta: (0, 0),
             z: (0, 0),
             window_start_ns: 0,
@@ -441,7 +462,7 @@ impl CriterionObserver {
     /// The verdict so far. `error` is the error that ended the run, if any. A run that
     /// did not reach the stop time without breaking the criterion is
     /// [`Verdict::Stopped`].
-    pub fn outcome(&self, error: Option<&Error>) -> Outcome {
+    pub fn outcome(&self, error: Option<&harness::Error>) -> Outcome {
         if let Some((verdict, time_ns)) = self.failure {
             return Outcome {
                 verdict,
@@ -461,8 +482,15 @@ impl CriterionObserver {
             (Some(e), _) => e.to_string(),
             (None, Some(end)) => match &end.reason {
                 EndReason::Failed(m) => m.clone(),
+                EndReason::EndedByFmu {
+                    instance, message, ..
+                } => format!(
+                    "`{instance}` ended the run (fmi2Discard with fmi2Terminated): {message}"
+                ),
                 EndReason::Interrupted => "interrupted".to_string(),
-                EndReason::Completed => "ended before the stop time".to_string(),
+                EndReason::StoppedByObserver | EndReason::Completed => {
+                    "ended before the stop time".to_string()
+                }
             },
             (None, None) => "not finished".to_string(),
         };
@@ -473,8 +501,8 @@ impl CriterionObserver {
         }
     }
 
-    fn find(setup: &RunSetup, variable: &str) -> Result<(usize, usize)> {
-        let missing = || Error::Observer {
+    fn find(setup: &RunSetup, variable: &str) -> harness::Result<(usize, usize)> {
+        let missing = || harness::Error::Observer {
             observer: "criterion".to_string(),
             message: format!("the scenario has no recorded `{PLANT}.{variable}`"),
         };
@@ -496,7 +524,7 @@ fn real(point: &Point<'_>, (i, slot): (usize, usize)) -> f64 {
 }
 
 impl Observer for CriterionObserver {
-    fn start(&mut self, setup: &RunSetup) -> Result<()> {
+    fn start(&mut self, setup: &RunSetup) -> harness::Result<()> {
         self.theta = Self::find(setup, "theta")?;
         self.z = Self::find(setup, "z")?;
         self.stop_ns = setup.grid.stop_ns();
@@ -508,7 +536,7 @@ impl Observer for CriterionObserver {
         Ok(())
     }
 
-    fn record(&mut self, point: &Point<'_>) -> Result<()> {
+    fn record(&mut self, point: &Point<'_>) -> harness::Result<()> {
         self.last_ns = Some(point.time_ns);
         if self.failure.is_some() {
             return Ok(());
@@ -529,9 +557,17 @@ impl Observer for CriterionObserver {
         Ok(())
     }
 
-    fn finish(&mut self, end: &crate::observer::RunEnd) -> Result<()> {
+    fn finish(&mut self, end: &harness::observer::RunEnd) -> harness::Result<()> {
         self.end = Some(end.clone());
         Ok(())
+    }
+
+    fn stop_requested(&self) -> bool {
+        match (self.early_stop, self.failure) {
+            (EarlyStop::Never, _) | (_, None) => false,
+            (EarlyStop::Decided, Some(_)) => true,
+            (EarlyStop::Fell, Some((verdict, _))) => verdict == Verdict::Fell,
+        }
     }
 }
 
@@ -598,12 +634,7 @@ impl Runner {
                 e.insert(Simulation::new(&engine.scenarios[job.configuration])?)
             }
         };
-        run_one(
-            simulation,
-            &mut self.observer,
-            job,
-            engine.settings.early_stop,
-        )
+        run_one(simulation, &mut self.observer, job)
     }
 }
 
@@ -614,7 +645,6 @@ fn run_one(
     simulation: &mut Simulation,
     observer: &mut CriterionObserver,
     job: &Job,
-    early_stop: bool,
 ) -> Result<Outcome> {
     simulation.reset(&[
         ("plant.theta0", Value::Real(job.theta0)),
@@ -625,20 +655,9 @@ fn run_one(
         ),
     ])?;
     simulation.start(&mut [&mut *observer])?;
-    let result = loop {
-        match simulation.advance(&mut [&mut *observer]) {
-            Ok(true) if early_stop && observer.decided() => break Ok(EndReason::Interrupted),
-            Ok(true) => {}
-            Ok(false) => break Ok(EndReason::Completed),
-            Err(e) => break Err(e),
-        }
-    };
-    let reason = match &result {
-        Ok(reason) => reason.clone(),
-        Err(e) => EndReason::Failed(e.to_string()),
-    };
-    // Ending a run the criterion has decided cannot change the verdict.
-    let _ = simulation.finish(&mut [&mut *observer], reason);
+    // Ending a run the criterion has decided cannot change the verdict, so the
+    // stop hook may end it there.
+    let result = simulation.run(&mut [&mut *observer]);
     Ok(observer.outcome(result.as_ref().err()))
 }
 
@@ -680,11 +699,12 @@ impl Engine {
     ) -> Result<Engine> {
         let threads = match threads {
             Some(0) => {
-                return Err(Error::Argument {
+                return Err(harness::Error::Argument {
                     option: "--threads",
                     value: "0".to_string(),
                     message: "expected at least 1".to_string(),
-                });
+                }
+                .into());
             }
             Some(n) => n,
             None => std::thread::available_parallelism().map_or(1, |n| n.get()),
@@ -697,7 +717,7 @@ impl Engine {
             .num_threads(threads)
             .thread_name(|i| format!("sweep-{i}"))
             .build()
-            .map_err(|e| Error::Observer {
+            .map_err(|e| harness::Error::Observer {
                 observer: "sweep".to_string(),
                 message: format!("cannot start {threads} threads: {e}"),
             })?;
@@ -745,7 +765,14 @@ impl Engine {
         Runner {
             engine: self.id,
             simulations: HashMap::new(),
-            observer: CriterionObserver::new(self.settings.criterion),
+            observer: CriterionObserver::stopping(
+                self.settings.criterion,
+                if self.settings.early_stop {
+                    EarlyStop::Decided
+                } else {
+                    EarlyStop::Never
+                },
+            ),
         }
     }
 
@@ -786,14 +813,15 @@ impl Engine {
     pub fn run(&self, jobs: &[Job], progress: &dyn Progress) -> Result<Vec<Outcome>> {
         for job in jobs {
             if job.configuration >= self.configurations.len() {
-                return Err(Error::Observer {
+                return Err(harness::Error::Observer {
                     observer: "sweep".to_string(),
                     message: format!(
                         "job for configuration {} of {}",
                         job.configuration,
                         self.configurations.len()
                     ),
-                });
+                }
+                .into());
             }
         }
         self.pool.install(|| {
@@ -849,16 +877,6 @@ pub trait Progress: Sync {
 /// No progress reports.
 impl Progress for () {}
 
-impl Progress for indicatif::ProgressBar {
-    fn planned(&self, runs: u64) {
-        self.inc_length(runs);
-    }
-
-    fn done(&self, runs: u64) {
-        self.inc(runs);
-    }
-}
-
 /// How the 1-D boundary is searched.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct BoundarySettings {
@@ -884,12 +902,13 @@ impl BoundarySettings {
     /// Checks that the settings are usable: positive, finite, at most a million scan
     /// points.
     pub fn check(&self) -> Result<()> {
-        let bad = |option: &'static str, value: f64, message: &str| {
-            Err(Error::Argument {
+        let bad = |option: &'static str, value: f64, message: &str| -> Result<()> {
+            Err(harness::Error::Argument {
                 option,
                 value: value.to_string(),
                 message: message.to_string(),
-            })
+            }
+            .into())
         };
         if !(self.theta_max.is_finite() && self.theta_max > 0.0) {
             return bad(
@@ -1121,14 +1140,14 @@ impl Axis {
 
     /// Parses `MIN:MAX:COUNT` (`0:1.5:100`) for the named option.
     pub fn parse(option: &'static str, text: &str) -> Result<Axis> {
-        let bad = |message: &str| Error::Argument {
+        let bad = |message: &str| harness::Error::Argument {
             option,
             value: text.to_string(),
             message: message.to_string(),
         };
         let parts: Vec<&str> = text.split(':').map(str::trim).collect();
         let [min, max, count] = parts[..] else {
-            return Err(bad("expected MIN:MAX:COUNT, e.g. 0:1.5:100"));
+            return Err(bad("expected MIN:MAX:COUNT, e.g. 0:1.5:100").into());
         };
         let number = |s: &str, what: &str| {
             s.parse::<f64>()
@@ -1144,10 +1163,10 @@ impl Axis {
             .filter(|&n| n >= 1)
             .ok_or_else(|| bad(&format!("COUNT `{count}` is not a whole number >= 1")))?;
         if max < min {
-            return Err(bad("MAX is below MIN"));
+            return Err(bad("MAX is below MIN").into());
         }
         if count == 1 && max != min {
-            return Err(bad("COUNT 1 needs MIN = MAX"));
+            return Err(bad("COUNT 1 needs MIN = MAX").into());
         }
         Ok(Axis { min, max, count })
     }
@@ -1308,7 +1327,7 @@ impl Shard {
 
     /// Parses `I/N`, `0 <= I < N`.
     pub fn parse(text: &str) -> Result<Shard> {
-        let bad = |message: &str| Error::Argument {
+        let bad = |message: &str| harness::Error::Argument {
             option: "--shard",
             value: text.to_string(),
             message: message.to_string(),
@@ -1336,11 +1355,12 @@ impl Shard {
 
     fn check(&self) -> Result<()> {
         if self.count == 0 || self.index >= self.count {
-            return Err(Error::Argument {
+            return Err(harness::Error::Argument {
                 option: "--shard",
                 value: format!("{}/{}", self.index, self.count),
                 message: "expected 0 <= I < N".to_string(),
-            });
+            }
+            .into());
         }
         Ok(())
     }
@@ -1479,7 +1499,7 @@ impl SweepFile {
 
     /// Reads a sweep file; errors name the file.
     pub fn read(path: &Path) -> Result<SweepFile> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = std::fs::read_to_string(path).map_err(|e| harness::Error::io(path, e))?;
         let file: SweepFile = serde_json::from_str(&text).map_err(|e| Error::Sweep {
             path: path.to_owned(),
             message: format!("not a sweep file ({e})"),
@@ -1505,9 +1525,9 @@ impl SweepFile {
             self.to_json() + "\n"
         };
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+            std::fs::create_dir_all(dir).map_err(|e| harness::Error::io(dir, e))?;
         }
-        std::fs::write(path, text).map_err(|e| Error::io(path, e))
+        std::fs::write(path, text).map_err(|e| harness::Error::io(path, e).into())
     }
 
     /// The results as CSV, one row per boundary or grid point.
@@ -1588,11 +1608,12 @@ pub fn is_csv(path: &Path) -> bool {
 /// once, with exactly the units it should have.
 pub fn merge(parts: &[(impl AsRef<Path>, SweepFile)]) -> Result<SweepFile> {
     let Some((first_path, first)) = parts.first() else {
-        return Err(Error::Argument {
+        return Err(harness::Error::Argument {
             option: "merge",
             value: String::new(),
             message: "no parts given".to_string(),
-        });
+        }
+        .into());
     };
     let first_path = first_path.as_ref();
     let count = first.shard.count;
@@ -1799,18 +1820,20 @@ mod tests {
     /// Feeds `(theta, z)` at 1 s steps from t = 0 (a 10 s run has 11 points) to a
     /// fresh observer and returns its outcome.
     fn judge(points: &[(f64, f64)]) -> Outcome {
-        let model = crate::import::ModelDescription::parse(Path::new("p.fmu"), PLANT_XML).unwrap();
+        let model =
+            harness::import::ModelDescription::parse(Path::new("p.fmu"), PLANT_XML).unwrap();
         let setup = RunSetup {
-            grid: crate::scenario::TimeGrid {
+            grid: harness::scenario::TimeGrid {
                 start_ns: 0,
                 step_ns: NANOS_PER_SECOND,
                 steps: 10,
             },
-            instances: vec![crate::observer::InstanceSetup {
+            instances: vec![harness::observer::InstanceSetup {
                 name: PLANT.to_string(),
                 model_description: std::sync::Arc::new(model),
                 recorded: vec![0, 1],
             }],
+            connections: Vec::new(),
             metadata: BTreeMap::new(),
         };
         let mut observer = CriterionObserver::new(Criterion::ISSUE);

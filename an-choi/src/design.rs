@@ -15,7 +15,7 @@
 //! and renders the text and JSON.
 //!
 //! ```
-//! use harness::design_cmd::{DesignOptions, design};
+//! use an_choi::design::{DesignOptions, design};
 //!
 //! let report = design(&DesignOptions::default()).unwrap();
 //! let kp = report.designs["ackermann_eq27"].kp();
@@ -31,7 +31,7 @@ use pendulum_model::linear::{EQ27, LinearModel, eq26};
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::scenario::did_you_mean;
+use harness::scenario::did_you_mean;
 
 /// The plant parameter names, as in the plant FMU, with their units.
 pub const PARAMETERS: [(&str, &str); 8] = [
@@ -96,8 +96,8 @@ fn parameter(params: &PlantParams, name: &str) -> f64 {
 
 /// Applies `--param NAME=VALUE` to `params`. `M`, `m` and `l` must be positive; `J`,
 /// `c` and `F` at least 0; `G` and `g` finite.
-pub fn apply_param(params: &mut PlantParams, arg: &str) -> Result<()> {
-    let bad = |message: String| Error::Argument {
+pub fn apply_param(params: &mut PlantParams, arg: &str) -> harness::Result<()> {
+    let bad = |message: String| harness::Error::Argument {
         option: "--param",
         value: arg.to_string(),
         message,
@@ -165,8 +165,8 @@ fn parse_complex(text: &str) -> Option<Complex<f64>> {
 
 /// Parses `--poles`: four comma-separated poles, `-2+3j,-2-3j,-10,-10`; `a±bj`
 /// stands for the pair `a+bj, a-bj`. Complex poles must come in conjugate pairs.
-pub fn parse_poles(text: &str) -> Result<[Complex<f64>; 4]> {
-    let bad = |message: String| Error::Argument {
+pub fn parse_poles(text: &str) -> harness::Result<[Complex<f64>; 4]> {
+    let bad = |message: String| harness::Error::Argument {
         option: "--poles",
         value: text.to_string(),
         message,
@@ -205,8 +205,8 @@ pub fn parse_poles(text: &str) -> Result<[Complex<f64>; 4]> {
 }
 
 /// Parses `--q`: the diagonal of `Q`, four comma-separated numbers `>= 0`.
-pub fn parse_q(text: &str) -> Result<[f64; 4]> {
-    let bad = |message: String| Error::Argument {
+pub fn parse_q(text: &str) -> harness::Result<[f64; 4]> {
+    let bad = |message: String| harness::Error::Argument {
         option: "--q",
         value: text.to_string(),
         message,
@@ -220,7 +220,7 @@ pub fn parse_q(text: &str) -> Result<[f64; 4]> {
                 .filter(|v| v.is_finite() && *v >= 0.0)
                 .ok_or_else(|| bad(format!("`{s}` is not a finite number >= 0")))
         })
-        .collect::<Result<Vec<f64>>>()?;
+        .collect::<harness::Result<Vec<f64>>>()?;
     values.try_into().map_err(|v: Vec<f64>| {
         bad(format!(
             "expected the 4 diagonal entries of Q (theta, theta_dot, z, z_dot), got {}",
@@ -230,12 +230,12 @@ pub fn parse_q(text: &str) -> Result<[f64; 4]> {
 }
 
 /// Parses `--r`: a finite number `> 0`.
-pub fn parse_r(text: &str) -> Result<f64> {
+pub fn parse_r(text: &str) -> harness::Result<f64> {
     text.trim()
         .parse::<f64>()
         .ok()
         .filter(|v| v.is_finite() && *v > 0.0)
-        .ok_or_else(|| Error::Argument {
+        .ok_or_else(|| harness::Error::Argument {
             option: "--r",
             value: text.to_string(),
             message: "expected a finite number > 0".to_string(),
@@ -448,63 +448,6 @@ pub fn design(options: &DesignOptions) -> Result<DesignReport> {
         models,
         designs,
     })
-}
-
-/// Options of `cosim design`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct DesignArgs {
-    /// The four closed-loop poles for Ackermann's formula, comma-separated; `a±bj`
-    /// is a conjugate pair.
-    #[arg(
-        long,
-        value_name = "LIST",
-        default_value = "-2+3j,-2-3j,-10,-10",
-        allow_hyphen_values = true
-    )]
-    pub poles: String,
-    /// A plant parameter of the unrounded model (M, m, l, J, c, F, G, g, as in the
-    /// plant FMU), e.g. `--param l=0.25`. Repeatable.
-    #[arg(long = "param", value_name = "NAME=VALUE", allow_hyphen_values = true)]
-    pub param: Vec<String>,
-    /// LQR: the diagonal of the state weight Q (theta, theta_dot, z, z_dot).
-    #[arg(
-        long,
-        value_name = "LIST",
-        default_value = "1,0,1,0",
-        allow_hyphen_values = true
-    )]
-    pub q: String,
-    /// LQR: the input weight R.
-    #[arg(
-        long,
-        value_name = "R",
-        default_value = "1",
-        allow_hyphen_values = true
-    )]
-    pub r: String,
-    /// Print JSON: `designs.<name>.kp1`..`kp4` for each design.
-    #[arg(long)]
-    pub json: bool,
-}
-
-/// `cosim design`.
-pub fn main(args: DesignArgs) -> Result<()> {
-    let mut options = DesignOptions {
-        poles: parse_poles(&args.poles)?,
-        q: parse_q(&args.q)?,
-        r: parse_r(&args.r)?,
-        ..Default::default()
-    };
-    for arg in &args.param {
-        apply_param(&mut options.params, arg)?;
-    }
-    let report = design(&options)?;
-    if args.json {
-        println!("{}", report.to_json());
-    } else {
-        print!("{}", report.text());
-    }
-    Ok(())
 }
 
 /// A number to 4 decimals, without a sign on zero.

@@ -5,6 +5,7 @@ mod common;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
+use an_choi::PendulumSummaryObserver;
 use common::*;
 use harness::observer::EndReason;
 use harness::scenario::Override;
@@ -158,13 +159,14 @@ fn memory_csv_and_mcap_agree_and_summary_is_upright() {
     let dir = tempfile::tempdir().unwrap();
     let mut simulation = Simulation::new(&default_scenario()).unwrap();
     let mut memory = MemoryRecorder::new();
-    let mut summary = SummaryObserver::new();
+    let mut general = SummaryObserver::new();
+    let mut summary = PendulumSummaryObserver::new();
     let csv_path = dir.path().join("run.csv");
     let mut csv = CsvWriter::create(&csv_path).unwrap();
     let mcap_path = dir.path().join("run.mcap");
     let mut mcap = McapWriter::create(&mcap_path).unwrap();
     simulation
-        .run(&mut [&mut memory, &mut summary, &mut csv, &mut mcap])
+        .run(&mut [&mut memory, &mut general, &mut summary, &mut csv, &mut mcap])
         .unwrap();
     drop(csv);
     drop(mcap);
@@ -193,11 +195,21 @@ fn memory_csv_and_mcap_agree_and_summary_is_upright() {
         .collect();
     assert_eq!(csv_theta, theta);
 
+    // The general summary: the connected Real outputs, each with its range.
+    let g = general.summary().unwrap();
+    assert_eq!(g.points, 501);
+    assert_eq!(g.end, Some(EndReason::Completed));
+    let labels: Vec<&str> = g.outputs.iter().map(|o| o.label.as_str()).collect();
+    assert_eq!(labels, ["controller.u", "plant.theta", "plant.z"]);
+    let theta_max = theta.iter().copied().fold(f64::MIN, f64::max);
+    let theta_min = theta.iter().copied().fold(f64::MAX, f64::min);
+    assert_eq!(g.outputs[1].range, Some((theta_min, theta_max)));
+
     let s = summary.summary().unwrap();
     assert_eq!(s.fell, Some(false));
     assert_eq!(s.points, 501);
     assert!(
-        matches!(s.settling, Some(harness::summary::Settling::At(t)) if t > 0 && t < 10_000_000_000)
+        matches!(s.settling, Some(an_choi::summary::Settling::At(t)) if t > 0 && t < 10_000_000_000)
     );
     assert!(s.max_abs_z.unwrap() > 0.0);
     assert!(s.max_abs_u.unwrap() > 0.0);
@@ -216,7 +228,7 @@ fn linear_controller_falls_from_one_radian() {
     scenario
         .overrides
         .push(Override::parse("controller.nonlinear=false").unwrap());
-    let mut summary = SummaryObserver::new();
+    let mut summary = PendulumSummaryObserver::new();
     Simulation::new(&scenario)
         .unwrap()
         .run(&mut [&mut summary])
@@ -302,7 +314,8 @@ fn a_stop_request_ends_the_run_after_the_current_point() {
 fn the_committed_default_scenario_file_runs() {
     let path = workspace_root().join("scenarios/default.toml");
     let scenario = harness::Scenario::from_file(&path).unwrap();
-    let mut summary = SummaryObserver::new();
+    assert!(an_choi::scenario::is_study(&scenario));
+    let mut summary = PendulumSummaryObserver::new();
     Simulation::new(&scenario)
         .unwrap()
         .run(&mut [&mut summary])

@@ -1,5 +1,5 @@
 //! The command lines of `cosim sweep` and `cosim merge` (the work is in
-//! [`crate::sweep`]).
+//! [`an_choi::sweep`]).
 //!
 //! ```text
 //! cosim sweep [SCENARIO.toml] [--config NAME|all]... [--law linear|nonlinear|both]
@@ -14,12 +14,13 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use crate::error::{Error, Result};
-use crate::scenario::Scenario;
-use crate::sweep::{
+use an_choi::Result;
+use an_choi::scenario::builtin;
+use an_choi::sweep::{
     self, Axis, BoundarySettings, Engine, GridAxes, Law, Mode, Progress, Results, Settings, Shard,
     SweepFile, SweepSpec,
 };
+use harness::Scenario;
 
 /// Options of `cosim sweep`.
 #[derive(Debug, Clone, clap::Args)]
@@ -102,8 +103,21 @@ pub struct MergeArgs {
     pub out: PathBuf,
 }
 
+/// The sweep's progress as a bar on stderr.
+struct Bar(indicatif::ProgressBar);
+
+impl Progress for Bar {
+    fn planned(&self, runs: u64) {
+        self.0.inc_length(runs);
+    }
+
+    fn done(&self, runs: u64) {
+        self.0.inc(runs);
+    }
+}
+
 /// A progress bar on stderr when it is a terminal.
-fn progress_bar() -> Option<indicatif::ProgressBar> {
+fn progress_bar() -> Option<Bar> {
     if !std::io::stderr().is_terminal() {
         return None;
     }
@@ -113,14 +127,14 @@ fn progress_bar() -> Option<indicatif::ProgressBar> {
     {
         bar.set_style(style);
     }
-    Some(bar)
+    Some(Bar(bar))
 }
 
 /// `cosim sweep`.
 pub fn sweep(args: SweepArgs) -> Result<()> {
     let base = match &args.scenario {
         Some(path) => Scenario::from_file(path)?,
-        None => Scenario::builtin(),
+        None => builtin(),
     };
     let configurations = sweep::select_configurations(&args.config)?;
     let laws = Law::parse_list(&args.law)?;
@@ -164,11 +178,12 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
         && shard != Shard::WHOLE
         && sweep::is_csv(path)
     {
-        return Err(Error::Argument {
+        return Err(harness::Error::Argument {
             option: "--out",
             value: path.display().to_string(),
             message: "a shard is written as JSON, for `cosim merge`".to_string(),
-        });
+        }
+        .into());
     }
 
     let mut settings = Settings::new(base);
@@ -187,7 +202,7 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
     let file = SweepFile::compute(&engine, spec, shard, progress)?;
     let elapsed = started.elapsed().as_secs_f64();
     if let Some(bar) = &bar {
-        bar.finish_and_clear();
+        bar.0.finish_and_clear();
     }
 
     println!("criterion: {criterion}");

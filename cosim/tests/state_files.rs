@@ -370,7 +370,7 @@ fn fmus_without_state_support_are_refused() {
         )
     });
     // Absolute paths, so that the text also serves as a saved scenario.
-    let scenario_text = harness::scenario::BUILTIN_TOML
+    let scenario_text = an_choi::scenario::BUILTIN_TOML
         .replace("target/fmu/InvertedPendulum.fmu", copy.to_str().unwrap())
         .replace(
             "target/fmu/NonlinearController.fmu",

@@ -5,8 +5,8 @@ mod common;
 
 use std::process::Command;
 
+use an_choi::bench::{BenchOptions, run};
 use common::*;
-use harness::bench::{BenchOptions, run};
 
 #[test]
 fn the_benchmark_checks_the_direct_loop_and_the_mcap_bytes() {
