@@ -11,64 +11,11 @@ use crate::instance::{FmuKind, Instance, StatusKind};
 use crate::logging::{Category, Logger};
 use crate::state::Function;
 use crate::{Failure, FailureStatus, Fmi2Model, Success};
-use std::ffi::{CStr, CString, c_char, c_void};
+use std::ffi::{CStr, CString, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-pub type fmi2Component = *mut c_void;
-pub type fmi2ComponentEnvironment = *mut c_void;
-pub type fmi2FMUstate = *mut c_void;
-pub type fmi2ValueReference = u32;
-pub type fmi2Integer = i32;
-pub type fmi2Boolean = i32;
-pub type fmi2Char = c_char;
-pub type fmi2String = *const fmi2Char;
-pub type fmi2Byte = c_char;
-/// `fmi2Status`: OK 0, Warning 1, Discard 2, Error 3, Fatal 4, Pending 5.
-pub type fmi2Status = i32;
-/// `fmi2Type`: ModelExchange 0, CoSimulation 1.
-pub type fmi2Type = i32;
-/// `fmi2StatusKind`: DoStepStatus 0, PendingStatus 1, LastSuccessfulTime 2, Terminated 3.
-pub type fmi2StatusKind = i32;
-
-pub const FMI2_OK: fmi2Status = 0;
-pub const FMI2_WARNING: fmi2Status = 1;
-pub const FMI2_DISCARD: fmi2Status = 2;
-pub const FMI2_ERROR: fmi2Status = 3;
-pub const FMI2_TRUE: fmi2Boolean = 1;
-pub const FMI2_FALSE: fmi2Boolean = 0;
-
-/// `fmi2CallbackLogger`: a printf-style variadic function.
-pub type fmi2CallbackLogger = unsafe extern "C" fn(
-    fmi2ComponentEnvironment,
-    fmi2String,
-    fmi2Status,
-    fmi2String,
-    fmi2String,
-    ...
-);
-
-/// `fmi2CallbackFunctions`.
-#[repr(C)]
-#[derive(Debug, Clone, Copy)]
-pub struct fmi2CallbackFunctions {
-    pub logger: Option<fmi2CallbackLogger>,
-    pub allocate_memory: Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>,
-    pub free_memory: Option<unsafe extern "C" fn(*mut c_void)>,
-    pub step_finished: Option<unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2Status)>,
-    pub component_environment: fmi2ComponentEnvironment,
-}
-
-/// `fmi2EventInfo` (Model Exchange).
-#[repr(C)]
-#[derive(Debug, Clone, Copy)]
-pub struct fmi2EventInfo {
-    pub new_discrete_states_needed: fmi2Boolean,
-    pub terminate_simulation: fmi2Boolean,
-    pub nominals_of_continuous_states_changed: fmi2Boolean,
-    pub values_of_continuous_states_changed: fmi2Boolean,
-    pub next_event_time_defined: fmi2Boolean,
-    pub next_event_time: f64,
-}
+// The C types, constants and structs are the shared FMI 2.0 vocabulary's.
+pub use fmi2::ffi::*;
 
 /// The importer's logger callback with its environment and the instance name.
 #[derive(Debug)]

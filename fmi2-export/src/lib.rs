@@ -85,6 +85,8 @@
 
 pub mod ffi;
 mod instance;
+/// The shared FMI 2.0 vocabulary, for [`export_fmi2!`]'s signature check.
+pub use fmi2;
 mod logging;
 pub mod snapshot;
 mod state;
@@ -672,6 +674,10 @@ macro_rules! export_fmi2 {
         ) -> $crate::ffi::fmi2Status {
             unsafe { $crate::ffi::get_event_indicators::<$model>(c, values, n) }
         }
+
+        // Every function of the FMI 2.0 list is exported above, each with the
+        // standard's signature: a compile error otherwise.
+        $crate::fmi2::fmi2_functions!($crate::fmi2::assert_exports);
     };
 
     (@simple $model:ty, $($name:ident => $func:ident),* $(,)?) => {

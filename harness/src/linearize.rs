@@ -130,7 +130,7 @@ fn resolve_settings(
                 did_you_mean(name, candidates)
             )));
         };
-        let value = var.var_type.parse_value(text).ok_or_else(|| {
+        let value = Value::parse(var.var_type, text).ok_or_else(|| {
             let hint = match var.var_type {
                 VarType::Boolean => " (true, false, 1 or 0)",
                 VarType::Integer | VarType::Enumeration => " (a 32-bit integer)",

@@ -402,7 +402,7 @@ impl Scenario {
             let item = format!("--set {}.{}={}", o.instance, o.variable, o.text);
             let i = find_instance(&item, &o.instance)?;
             let (index, var) = find_settable(models[i], &o.instance, &o.variable, &item)?;
-            let value = var.var_type.parse_value(&o.text).ok_or_else(|| {
+            let value = Value::parse(var.var_type, &o.text).ok_or_else(|| {
                 Error::scenario(
                     &item,
                     format!(

@@ -64,73 +64,11 @@ pub use guid::guid;
 pub use units::{BaseUnit, UnitDefinition, unit_definition};
 pub use xml::{XmlError, model_description_xml};
 
-/// FMI 2.0 `causality` of a scalar variable.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Causality {
-    Parameter,
-    CalculatedParameter,
-    Input,
-    Output,
-    Local,
-    Independent,
-}
-
-impl Causality {
-    /// The attribute value used in `modelDescription.xml`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Causality::Parameter => "parameter",
-            Causality::CalculatedParameter => "calculatedParameter",
-            Causality::Input => "input",
-            Causality::Output => "output",
-            Causality::Local => "local",
-            Causality::Independent => "independent",
-        }
-    }
-}
-
-/// FMI 2.0 `variability` of a scalar variable.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Variability {
-    Constant,
-    Fixed,
-    Tunable,
-    Discrete,
-    Continuous,
-}
-
-impl Variability {
-    /// The attribute value used in `modelDescription.xml`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Variability::Constant => "constant",
-            Variability::Fixed => "fixed",
-            Variability::Tunable => "tunable",
-            Variability::Discrete => "discrete",
-            Variability::Continuous => "continuous",
-        }
-    }
-}
-
-/// FMI 2.0 `initial` attribute. `None` in a table row means "not written", which the
-/// standard resolves to its default for the causality/variability pair.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Initial {
-    Exact,
-    Approx,
-    Calculated,
-}
-
-impl Initial {
-    /// The attribute value used in `modelDescription.xml`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Initial::Exact => "exact",
-            Initial::Approx => "approx",
-            Initial::Calculated => "calculated",
-        }
-    }
-}
+/// The schema vocabulary (causality, variability, initial, types) and its rules are
+/// the shared FMI 2.0 vocabulary's, which the importer's XML reader uses too.
+/// `initial: None` in a table row means "not written", which the standard resolves
+/// to its default for the causality/variability pair ([`Initial::default_for`]).
+pub use fmi2::schema::{Causality, Initial, VarType, Variability};
 
 /// A Real variable: its declared attributes and its accessors on the model `M`.
 pub struct RealVar<M> {
@@ -251,25 +189,6 @@ pub enum Kind<M> {
     Real(RealVar<M>),
     Integer(IntegerVar<M>),
     Boolean(BooleanVar<M>),
-}
-
-/// The FMI type of a variable, without accessors.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum VarType {
-    Real,
-    Integer,
-    Boolean,
-}
-
-impl VarType {
-    /// The element name used in `modelDescription.xml`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            VarType::Real => "Real",
-            VarType::Integer => "Integer",
-            VarType::Boolean => "Boolean",
-        }
-    }
 }
 
 impl<M> Kind<M> {

@@ -34,42 +34,13 @@ fn model_err(msg: impl std::fmt::Display) -> XmlError {
     XmlError::Table(msg.to_string())
 }
 
-/// The values of `initial` FMI 2.0 (section 2.2.7) allows for a causality/variability
-/// pair, the default first. `None`: the pair itself is not allowed. An empty slice: the
-/// pair is allowed but `initial` must not be given (inputs, the independent variable).
-fn allowed_initials(causality: Causality, variability: Variability) -> Option<&'static [Initial]> {
-    use Causality as C;
-    use Initial as I;
-    use Variability as V;
-    match (causality, variability) {
-        (C::Parameter, V::Fixed | V::Tunable) => Some(&[I::Exact]),
-        (C::CalculatedParameter, V::Fixed | V::Tunable) => Some(&[I::Calculated, I::Approx]),
-        (C::Input, V::Discrete | V::Continuous) => Some(&[]),
-        (C::Output | C::Local, V::Constant) => Some(&[I::Exact]),
-        (C::Local, V::Fixed | V::Tunable) => Some(&[I::Calculated, I::Approx]),
-        (C::Output | C::Local, V::Discrete | V::Continuous) => {
-            Some(&[I::Calculated, I::Exact, I::Approx])
-        }
-        (C::Independent, V::Continuous) => Some(&[]),
-        _ => None,
-    }
-}
-
-impl Initial {
-    /// The `initial` FMI 2.0 assumes when the attribute is absent, for a
-    /// causality/variability pair: `None` for inputs and the independent variable
-    /// (which have no `initial`) and for pairs the standard does not allow.
-    pub fn default_for(causality: Causality, variability: Variability) -> Option<Initial> {
-        allowed_initials(causality, variability).and_then(|a| a.first().copied())
-    }
-}
+use fmi2::schema::allowed_initials;
 
 impl<M> ScalarVariable<M> {
     /// The `initial` that applies to this variable: the declared one, else the FMI 2.0
     /// default for its causality and variability ([`Initial::default_for`]).
     pub fn effective_initial(&self) -> Option<Initial> {
-        self.initial
-            .or_else(|| Initial::default_for(self.causality, self.variability))
+        Initial::effective(self.initial, self.causality, self.variability)
     }
 }
 
@@ -300,13 +271,18 @@ fn check_row<M>(v: &ScalarVariable<M>) -> Result<Option<Initial>, XmlError> {
         }
         _ => {}
     }
-    if settable && v.variability == Variability::Constant {
-        return Err(var_err(name, "a constant must not have a setter"));
-    }
-    if settable && initial == Some(Initial::Calculated) {
+    // A setter is what the importer calls to set a start value, so the variable must
+    // be one the standard lets an importer set.
+    if settable
+        && !fmi2::schema::settable_before_initialization(v.causality, v.variability, initial)
+    {
         return Err(var_err(
             name,
-            "a variable with initial=\"calculated\" must not have a setter",
+            if v.variability == Variability::Constant {
+                "a constant must not have a setter"
+            } else {
+                "a variable with initial=\"calculated\" must not have a setter"
+            },
         ));
     }
 

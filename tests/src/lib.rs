@@ -32,6 +32,11 @@ use tempfile::TempDir;
 
 // ---------------------------------------------------------------------------------------
 // FMI 2.0 C types (fmi2TypesPlatform.h, fmi2FunctionTypes.h)
+//
+// Declared here again on purpose, from the headers, and not taken from the shared `fmi2`
+// vocabulary crate that the exporter and the harness use: a mistake in that crate would
+// be made by both sides of an ABI test at once and pass unseen. This importer is the
+// independent check.
 // ---------------------------------------------------------------------------------------
 
 pub type fmi2Component = *mut c_void;

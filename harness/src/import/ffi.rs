@@ -22,7 +22,7 @@
 //! logs `("%s", text)` shows up as the literal `%s`, so FMUs meant for this master
 //! should pass the (escaped) text as the format.
 
-use std::ffi::{CStr, CString, c_char, c_int, c_uint, c_void};
+use std::ffi::{CStr, CString, c_char, c_void};
 use std::mem::ManuallyDrop;
 use std::path::Path;
 use std::ptr::NonNull;
@@ -32,153 +32,94 @@ use std::sync::{Arc, Mutex};
 use super::{LogMessage, Status};
 use crate::error::Error;
 
-type Component = *mut c_void;
-type Fmi2Status = c_int;
-type Fmi2Boolean = c_int;
-type Fmi2Real = f64;
-type Fmi2Integer = c_int;
-type ValueReference = c_uint;
-type FmuState = *mut c_void;
-
-const FMI2_TRUE: Fmi2Boolean = 1;
-const FMI2_FALSE: Fmi2Boolean = 0;
-/// `fmi2OK`.
-const FMI2_OK: Fmi2Status = 0;
-/// `fmi2ModelExchange` of `fmi2Type`.
-const FMI2_MODEL_EXCHANGE: c_int = 0;
-/// `fmi2CoSimulation` of `fmi2Type`.
-const FMI2_CO_SIMULATION: c_int = 1;
-/// `fmi2LastSuccessfulTime` of `fmi2StatusKind`.
-const FMI2_LAST_SUCCESSFUL_TIME: c_int = 2;
-/// `fmi2StatusKind` `fmi2Terminated`.
-const FMI2_TERMINATED: c_int = 3;
+// The C types, constants, structs and signatures are the shared FMI 2.0
+// vocabulary's (`fmi2::ffi`); the symbol table below is built from its one list.
+use fmi2::ffi::{
+    FMI2_CO_SIMULATION, FMI2_FALSE, FMI2_LAST_SUCCESSFUL_TIME, FMI2_MODEL_EXCHANGE, FMI2_OK,
+    FMI2_TERMINATED, FMI2_TRUE, fmi2Boolean as Fmi2Boolean, fmi2CallbackFunctions,
+    fmi2CallbackLogger, fmi2Component as Component, fmi2EventInfo, fmi2FMUstate as FmuState,
+    fmi2Status as Fmi2Status, fmi2Type,
+};
 
 /// The logger as this crate defines it: the five named parameters of the C
 /// prototype (see the module documentation about the variadic tail).
 type LoggerFn =
     unsafe extern "C" fn(*mut c_void, *const c_char, Fmi2Status, *const c_char, *const c_char);
 
-/// `fmi2CallbackFunctions`.
-#[repr(C)]
-struct CallbackFunctions {
-    logger: LoggerFn,
-    allocate_memory: unsafe extern "C" fn(usize, usize) -> *mut c_void,
-    free_memory: unsafe extern "C" fn(*mut c_void),
-    step_finished: Option<unsafe extern "C" fn(*mut c_void, Fmi2Status)>,
-    component_environment: *mut c_void,
-}
-
 unsafe extern "C" {
     fn calloc(count: usize, size: usize) -> *mut c_void;
     fn free(pointer: *mut c_void);
 }
 
-/// Declares the bound function table and its loader from one list, so that the
-/// struct, the symbol names and the error for a missing symbol cannot disagree.
-macro_rules! fmi2_functions {
-    (
-        $(#[$meta:meta])*
-        struct $table:ident, const $symbols:ident;
-        $( $field:ident = $symbol:literal : fn($($arg:ty),*) $(-> $ret:ty)? ;)*
-    ) => {
-        $(#[$meta])*
+/// Declares the bound function tables and their loaders from the shared list
+/// ([`fmi2::fmi2_functions!`]): `Functions` (the common and Co-Simulation functions)
+/// and `MeFunctions` (Model Exchange), so that the fields, the symbol names and their
+/// signatures are the vocabulary's and cannot disagree with the exporter's.
+macro_rules! function_tables {
+    (common: [$($c:ident: $cs:ident => $ct:ident),*],
+     co_simulation: [$($s:ident: $ss:ident => $st:ident),*],
+     model_exchange: [$($m:ident: $ms:ident => $mt:ident),*]) => {
+        /// Every FMI 2.0 common and Co-Simulation function, bound from the library.
+        /// Some are never called; they are bound so that an incomplete library is
+        /// refused at load time rather than failing in the middle of a run.
         #[allow(dead_code)]
         #[derive(Clone, Copy)]
-        struct $table {
-            $( $field: unsafe extern "C" fn($($arg),*) $(-> $ret)?, )*
+        struct Functions {
+            $( $c: fmi2::ffi::$ct, )*
+            $( $s: fmi2::ffi::$st, )*
         }
 
-        impl $table {
+        impl Functions {
             /// Looks every symbol up; the error is the first missing name.
             ///
             /// # Safety
             /// The caller asserts that each exported symbol of that name has the FMI 2.0
-            /// signature declared here.
-            unsafe fn bind(library: &libloading::Library) -> Result<$table, &'static str> {
-                Ok($table {
-                    $( $field: unsafe {
-                        *library
-                            .get::<unsafe extern "C" fn($($arg),*) $(-> $ret)?>($symbol)
-                            .map_err(|_| $symbol)?
-                    }, )*
+            /// signature of the vocabulary.
+            unsafe fn bind(library: &libloading::Library) -> Result<Functions, &'static str> {
+                Ok(Functions {
+                    $( $c: unsafe { bind_symbol(library, stringify!($cs))? }, )*
+                    $( $s: unsafe { bind_symbol(library, stringify!($ss))? }, )*
                 })
             }
         }
 
-        /// The names of all functions of the table.
-        #[cfg(test)]
-        const $symbols: &[&str] = &[$($symbol),*];
+        /// The 10 Model Exchange functions. They are bound only when an instance is
+        /// created for Model Exchange ([`Instance::instantiate_as`]), so that a
+        /// Co-Simulation-only binary without them still loads.
+        #[allow(dead_code)]
+        #[derive(Clone, Copy)]
+        struct MeFunctions {
+            $( $m: fmi2::ffi::$mt, )*
+        }
+
+        impl MeFunctions {
+            /// As [`Functions::bind`].
+            ///
+            /// # Safety
+            /// As [`Functions::bind`].
+            unsafe fn bind(library: &libloading::Library) -> Result<MeFunctions, &'static str> {
+                Ok(MeFunctions {
+                    $( $m: unsafe { bind_symbol(library, stringify!($ms))? }, )*
+                })
+            }
+        }
     };
 }
 
-fmi2_functions! {
-    /// Every FMI 2.0 common and Co-Simulation function, bound from the library.
-    /// Some are never called; they are bound so that an incomplete library is
-    /// refused at load time rather than failing in the middle of a run.
-    struct Functions, const SYMBOLS;
-    get_types_platform = "fmi2GetTypesPlatform": fn() -> *const c_char;
-    get_version = "fmi2GetVersion": fn() -> *const c_char;
-    set_debug_logging = "fmi2SetDebugLogging": fn(Component, Fmi2Boolean, usize, *const *const c_char) -> Fmi2Status;
-    instantiate = "fmi2Instantiate": fn(*const c_char, c_int, *const c_char, *const c_char, *const CallbackFunctions, Fmi2Boolean, Fmi2Boolean) -> Component;
-    free_instance = "fmi2FreeInstance": fn(Component);
-    setup_experiment = "fmi2SetupExperiment": fn(Component, Fmi2Boolean, Fmi2Real, Fmi2Real, Fmi2Boolean, Fmi2Real) -> Fmi2Status;
-    enter_initialization_mode = "fmi2EnterInitializationMode": fn(Component) -> Fmi2Status;
-    exit_initialization_mode = "fmi2ExitInitializationMode": fn(Component) -> Fmi2Status;
-    terminate = "fmi2Terminate": fn(Component) -> Fmi2Status;
-    reset = "fmi2Reset": fn(Component) -> Fmi2Status;
-    get_real = "fmi2GetReal": fn(Component, *const ValueReference, usize, *mut Fmi2Real) -> Fmi2Status;
-    get_integer = "fmi2GetInteger": fn(Component, *const ValueReference, usize, *mut Fmi2Integer) -> Fmi2Status;
-    get_boolean = "fmi2GetBoolean": fn(Component, *const ValueReference, usize, *mut Fmi2Boolean) -> Fmi2Status;
-    get_string = "fmi2GetString": fn(Component, *const ValueReference, usize, *mut *const c_char) -> Fmi2Status;
-    set_real = "fmi2SetReal": fn(Component, *const ValueReference, usize, *const Fmi2Real) -> Fmi2Status;
-    set_integer = "fmi2SetInteger": fn(Component, *const ValueReference, usize, *const Fmi2Integer) -> Fmi2Status;
-    set_boolean = "fmi2SetBoolean": fn(Component, *const ValueReference, usize, *const Fmi2Boolean) -> Fmi2Status;
-    set_string = "fmi2SetString": fn(Component, *const ValueReference, usize, *const *const c_char) -> Fmi2Status;
-    get_fmu_state = "fmi2GetFMUstate": fn(Component, *mut FmuState) -> Fmi2Status;
-    set_fmu_state = "fmi2SetFMUstate": fn(Component, FmuState) -> Fmi2Status;
-    free_fmu_state = "fmi2FreeFMUstate": fn(Component, *mut FmuState) -> Fmi2Status;
-    serialized_fmu_state_size = "fmi2SerializedFMUstateSize": fn(Component, FmuState, *mut usize) -> Fmi2Status;
-    serialize_fmu_state = "fmi2SerializeFMUstate": fn(Component, FmuState, *mut u8, usize) -> Fmi2Status;
-    deserialize_fmu_state = "fmi2DeSerializeFMUstate": fn(Component, *const u8, usize, *mut FmuState) -> Fmi2Status;
-    get_directional_derivative = "fmi2GetDirectionalDerivative": fn(Component, *const ValueReference, usize, *const ValueReference, usize, *const Fmi2Real, *mut Fmi2Real) -> Fmi2Status;
-    set_real_input_derivatives = "fmi2SetRealInputDerivatives": fn(Component, *const ValueReference, usize, *const Fmi2Integer, *const Fmi2Real) -> Fmi2Status;
-    get_real_output_derivatives = "fmi2GetRealOutputDerivatives": fn(Component, *const ValueReference, usize, *const Fmi2Integer, *mut Fmi2Real) -> Fmi2Status;
-    do_step = "fmi2DoStep": fn(Component, Fmi2Real, Fmi2Real, Fmi2Boolean) -> Fmi2Status;
-    cancel_step = "fmi2CancelStep": fn(Component) -> Fmi2Status;
-    get_status = "fmi2GetStatus": fn(Component, c_int, *mut Fmi2Status) -> Fmi2Status;
-    get_real_status = "fmi2GetRealStatus": fn(Component, c_int, *mut Fmi2Real) -> Fmi2Status;
-    get_integer_status = "fmi2GetIntegerStatus": fn(Component, c_int, *mut Fmi2Integer) -> Fmi2Status;
-    get_boolean_status = "fmi2GetBooleanStatus": fn(Component, c_int, *mut Fmi2Boolean) -> Fmi2Status;
-    get_string_status = "fmi2GetStringStatus": fn(Component, c_int, *mut *const c_char) -> Fmi2Status;
-}
+fmi2::fmi2_functions!(function_tables);
 
-fmi2_functions! {
-    /// The 10 Model Exchange functions. They are bound only when an instance is
-    /// created for Model Exchange ([`Instance::instantiate_as`]), so that a
-    /// Co-Simulation-only binary without them still loads.
-    struct MeFunctions, const ME_SYMBOLS;
-    enter_event_mode = "fmi2EnterEventMode": fn(Component) -> Fmi2Status;
-    new_discrete_states = "fmi2NewDiscreteStates": fn(Component, *mut RawEventInfo) -> Fmi2Status;
-    enter_continuous_time_mode = "fmi2EnterContinuousTimeMode": fn(Component) -> Fmi2Status;
-    completed_integrator_step = "fmi2CompletedIntegratorStep": fn(Component, Fmi2Boolean, *mut Fmi2Boolean, *mut Fmi2Boolean) -> Fmi2Status;
-    set_time = "fmi2SetTime": fn(Component, Fmi2Real) -> Fmi2Status;
-    set_continuous_states = "fmi2SetContinuousStates": fn(Component, *const Fmi2Real, usize) -> Fmi2Status;
-    get_derivatives = "fmi2GetDerivatives": fn(Component, *mut Fmi2Real, usize) -> Fmi2Status;
-    get_event_indicators = "fmi2GetEventIndicators": fn(Component, *mut Fmi2Real, usize) -> Fmi2Status;
-    get_continuous_states = "fmi2GetContinuousStates": fn(Component, *mut Fmi2Real, usize) -> Fmi2Status;
-    get_nominals_of_continuous_states = "fmi2GetNominalsOfContinuousStates": fn(Component, *mut Fmi2Real, usize) -> Fmi2Status;
-}
-
-/// `fmi2EventInfo`.
-#[repr(C)]
-#[derive(Debug, Default, Clone, Copy)]
-struct RawEventInfo {
-    new_discrete_states_needed: Fmi2Boolean,
-    terminate_simulation: Fmi2Boolean,
-    nominals_of_continuous_states_changed: Fmi2Boolean,
-    values_of_continuous_states_changed: Fmi2Boolean,
-    next_event_time_defined: Fmi2Boolean,
-    next_event_time: Fmi2Real,
+/// Looks one function up by its symbol.
+///
+/// # Safety
+/// `T` must be the function-pointer type of the symbol's FMI 2.0 signature.
+unsafe fn bind_symbol<T: Copy>(
+    library: &libloading::Library,
+    symbol: &'static str,
+) -> Result<T, &'static str> {
+    // SAFETY: as the caller asserts.
+    unsafe { library.get::<T>(symbol.as_bytes()) }
+        .map(|f| *f)
+        .map_err(|_| symbol)
 }
 
 /// What `fmi2NewDiscreteStates` reports (`fmi2EventInfo`).
@@ -206,7 +147,7 @@ pub enum InterfaceType {
 }
 
 impl InterfaceType {
-    fn raw(self) -> c_int {
+    fn raw(self) -> fmi2Type {
         match self {
             InterfaceType::ModelExchange => FMI2_MODEL_EXCHANGE,
             InterfaceType::CoSimulation => FMI2_CO_SIMULATION,
@@ -422,7 +363,7 @@ pub struct Instance {
     model_exchange: Option<MeFunctions>,
     // The FMU may keep pointers to these for its whole life, so they are boxed or
     // owned here and dropped only after fmi2FreeInstance.
-    _callbacks: Box<CallbackFunctions>,
+    _callbacks: Box<fmi2CallbackFunctions>,
     sink: Box<LogSink>,
     _c_strings: [CString; 3],
 }
@@ -492,10 +433,14 @@ impl Instance {
         let c_uri =
             CString::new(resource_uri).map_err(|_| failed("the path contains NUL".into()))?;
         let sink = Box::new(LogSink::default());
-        let callbacks = Box::new(CallbackFunctions {
-            logger,
-            allocate_memory: calloc,
-            free_memory: free,
+        // SAFETY: the FMU calls the logger as variadic; on the supported C calling
+        // conventions a function with only the five named parameters receives them
+        // alike (see the module documentation).
+        let logger = unsafe { std::mem::transmute::<LoggerFn, fmi2CallbackLogger>(logger) };
+        let callbacks = Box::new(fmi2CallbackFunctions {
+            logger: Some(logger),
+            allocate_memory: Some(calloc),
+            free_memory: Some(free),
             step_finished: None,
             component_environment: &*sink as *const LogSink as *mut c_void,
         });
@@ -955,7 +900,7 @@ impl Instance {
         let mut bytes = vec![0u8; size];
         // SAFETY: the buffer holds exactly `size` bytes.
         self.call("fmi2SerializeFMUstate", |f, c| unsafe {
-            (f.serialize_fmu_state)(c, state, bytes.as_mut_ptr(), size)
+            (f.serialize_fmu_state)(c, state, bytes.as_mut_ptr().cast(), size)
         })?;
         Ok(bytes)
     }
@@ -967,7 +912,7 @@ impl Instance {
         let mut state: FmuState = std::ptr::null_mut();
         // SAFETY: the buffer holds `bytes.len()` bytes; `state` is a valid out-pointer.
         self.call("fmi2DeSerializeFMUstate", |f, c| unsafe {
-            (f.deserialize_fmu_state)(c, bytes.as_ptr(), bytes.len(), &mut state)
+            (f.deserialize_fmu_state)(c, bytes.as_ptr().cast(), bytes.len(), &mut state)
         })?;
         // SAFETY: `state` was just created by this instance.
         let result = self.call("fmi2SetFMUstate", |f, c| unsafe {
@@ -1020,7 +965,7 @@ impl Instance {
 
     /// `fmi2NewDiscreteStates` (Model Exchange).
     pub fn new_discrete_states(&mut self) -> Result<EventInfo, Error> {
-        let mut info = RawEventInfo::default();
+        let mut info = fmi2EventInfo::default();
         // SAFETY: a live component and a valid out-pointer.
         self.call_me("fmi2NewDiscreteStates", |f, c| unsafe {
             (f.new_discrete_states)(c, &mut info)
@@ -1124,22 +1069,6 @@ impl Drop for Instance {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn binds_all_34_functions() {
-        assert_eq!(SYMBOLS.len(), 34);
-        let unique: std::collections::HashSet<_> = SYMBOLS.iter().collect();
-        assert_eq!(unique.len(), 34);
-        assert!(SYMBOLS.iter().all(|s| s.starts_with("fmi2")));
-    }
-
-    #[test]
-    fn model_exchange_has_its_own_10_functions() {
-        assert_eq!(ME_SYMBOLS.len(), 10);
-        let unique: std::collections::HashSet<_> = SYMBOLS.iter().chain(ME_SYMBOLS).collect();
-        assert_eq!(unique.len(), 44);
-        assert!(ME_SYMBOLS.iter().all(|s| s.starts_with("fmi2")));
-    }
 
     #[test]
     fn percent_escapes_become_text() {

@@ -14,63 +14,9 @@ use quick_xml::events::{BytesStart, Event};
 
 use crate::error::{Error, Result};
 
-/// FMI 2.0 `causality`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Causality {
-    /// An independent parameter, set by the importer.
-    Parameter,
-    /// A parameter computed by the FMU from other parameters.
-    CalculatedParameter,
-    /// A value the importer feeds in.
-    Input,
-    /// A value the FMU computes for the importer.
-    Output,
-    /// A value inside the model, possibly readable.
-    Local,
-    /// The independent variable (time).
-    Independent,
-}
-
-/// FMI 2.0 `variability`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Variability {
-    /// Never changes.
-    Constant,
-    /// Fixed after initialization.
-    Fixed,
-    /// Changes only at events set by the importer.
-    Tunable,
-    /// Changes only at events.
-    Discrete,
-    /// May change at any time.
-    Continuous,
-}
-
-/// FMI 2.0 `initial`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Initial {
-    /// Initialized with the start value.
-    Exact,
-    /// The start value is a guess for an iteration.
-    Approx,
-    /// Computed during initialization.
-    Calculated,
-}
-
-/// The type of a scalar variable. Enumerations are exchanged as Integers.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum VarType {
-    /// `fmi2Real` (`f64`).
-    Real,
-    /// `fmi2Integer` (`i32`).
-    Integer,
-    /// `fmi2Boolean`.
-    Boolean,
-    /// `fmi2String`.
-    String,
-    /// An enumeration, an `fmi2Integer` at the API.
-    Enumeration,
-}
+// The schema vocabulary and its rules are the shared FMI 2.0 vocabulary's, which
+// the XML writer uses too.
+pub use fmi2::schema::{Causality, Initial, VarType, Variability};
 
 /// A value of one of the FMI types.
 #[derive(Debug, Clone, PartialEq)]
@@ -85,95 +31,14 @@ pub enum Value {
     String(String),
 }
 
-impl Causality {
-    /// The XML attribute value.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Causality::Parameter => "parameter",
-            Causality::CalculatedParameter => "calculatedParameter",
-            Causality::Input => "input",
-            Causality::Output => "output",
-            Causality::Local => "local",
-            Causality::Independent => "independent",
-        }
-    }
-
-    fn parse(text: &str) -> Option<Self> {
-        Some(match text {
-            "parameter" => Causality::Parameter,
-            "calculatedParameter" => Causality::CalculatedParameter,
-            "input" => Causality::Input,
-            "output" => Causality::Output,
-            "local" => Causality::Local,
-            "independent" => Causality::Independent,
-            _ => return None,
-        })
-    }
-}
-
-impl Variability {
-    /// The XML attribute value.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Variability::Constant => "constant",
-            Variability::Fixed => "fixed",
-            Variability::Tunable => "tunable",
-            Variability::Discrete => "discrete",
-            Variability::Continuous => "continuous",
-        }
-    }
-
-    fn parse(text: &str) -> Option<Self> {
-        Some(match text {
-            "constant" => Variability::Constant,
-            "fixed" => Variability::Fixed,
-            "tunable" => Variability::Tunable,
-            "discrete" => Variability::Discrete,
-            "continuous" => Variability::Continuous,
-            _ => return None,
-        })
-    }
-}
-
-impl Initial {
-    /// The XML attribute value.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Initial::Exact => "exact",
-            Initial::Approx => "approx",
-            Initial::Calculated => "calculated",
-        }
-    }
-
-    fn parse(text: &str) -> Option<Self> {
-        Some(match text {
-            "exact" => Initial::Exact,
-            "approx" => Initial::Approx,
-            "calculated" => Initial::Calculated,
-            _ => return None,
-        })
-    }
-}
-
-impl VarType {
-    /// The XML element name.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            VarType::Real => "Real",
-            VarType::Integer => "Integer",
-            VarType::Boolean => "Boolean",
-            VarType::String => "String",
-            VarType::Enumeration => "Enumeration",
-        }
-    }
-
-    /// Parses a value of this type from text (a `--set` value, a start attribute).
+impl Value {
+    /// Parses a value of `var_type` from text (a `--set` value, a start attribute).
     ///
     /// Reals take any decimal or `inf`/`nan`; Integers and Enumerations a 32-bit
     /// integer; Booleans `true`, `false`, `1` or `0`; Strings anything.
-    pub fn parse_value(self, text: &str) -> Option<Value> {
+    pub fn parse(var_type: VarType, text: &str) -> Option<Value> {
         let text_trimmed = text.trim();
-        Some(match self {
+        Some(match var_type {
             VarType::Real => Value::Real(text_trimmed.parse().ok()?),
             VarType::Integer | VarType::Enumeration => Value::Integer(text_trimmed.parse().ok()?),
             VarType::Boolean => Value::Boolean(match text_trimmed {
@@ -184,15 +49,7 @@ impl VarType {
             VarType::String => Value::String(text.to_string()),
         })
     }
-}
 
-impl std::fmt::Display for VarType {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
-
-impl Value {
     /// The name of the value's type, for messages.
     pub fn type_name(&self) -> &'static str {
         match self {
@@ -251,33 +108,14 @@ impl ScalarVariable {
     /// The `initial` attribute, or its default for this causality and variability
     /// (FMI 2.0, section 2.2.7). `None` means the variable has no `initial`.
     pub fn effective_initial(&self) -> Option<Initial> {
-        if self.initial.is_some() {
-            return self.initial;
-        }
-        use Causality as C;
-        use Variability as V;
-        match (self.causality, self.variability) {
-            (C::Input | C::Independent, _) => None,
-            (C::Parameter, _) => Some(Initial::Exact),
-            (C::Output | C::Local, V::Constant) => Some(Initial::Exact),
-            _ => Some(Initial::Calculated),
-        }
+        Initial::effective(self.initial, self.causality, self.variability)
     }
 
     /// Whether an importer may set this variable before initialization: inputs, and
-    /// non-constant variables whose `initial` is `exact` or `approx`.
+    /// non-constant variables whose `initial` is `exact` or `approx`
+    /// ([`fmi2::schema::settable_before_initialization`]).
     pub fn accepts_start_value(&self) -> bool {
-        match self.causality {
-            Causality::Input => true,
-            Causality::Independent => false,
-            _ => {
-                self.variability != Variability::Constant
-                    && matches!(
-                        self.effective_initial(),
-                        Some(Initial::Exact | Initial::Approx)
-                    )
-            }
-        }
+        fmi2::schema::settable_before_initialization(self.causality, self.variability, self.initial)
     }
 }
 
@@ -808,7 +646,7 @@ impl<'a> Parser<'a> {
         let start = type_attrs
             .get("start")
             .map(|text| {
-                var_type.parse_value(text).ok_or_else(|| {
+                Value::parse(var_type, text).ok_or_else(|| {
                     Failure::Invalid(format!(
                         "line {}: variable `{name}`: start=\"{text}\" is not a valid {var_type}",
                         type_attrs.line
