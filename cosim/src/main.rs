@@ -33,7 +33,7 @@ use std::time::{Duration, Instant};
 use an_choi::{PendulumSummaryObserver, Result};
 use clap::{Parser, Subcommand};
 use harness::import::{Limits, Status, unpack};
-use harness::observer::{EndReason, LogEntry, Point, RunEnd, RunSetup};
+use harness::observer::{Encoding, EndReason, LogEntry, Point, RunEnd, RunSetup};
 use harness::scenario::Override;
 use harness::time::format_seconds;
 use harness::{CsvWriter, Error, McapWriter, Observer, Scenario, Simulation, SummaryObserver};
@@ -49,44 +49,7 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Run a scenario (the built-in default when no file is given) and print a summary.
-    Run {
-        /// Scenario file (TOML). Relative FMU paths in it resolve against its directory.
-        scenario: Option<PathBuf>,
-        /// Where to write the MCAP log (its directory is created).
-        #[arg(long, value_name = "FILE.mcap", default_value = "out/run.mcap")]
-        out: PathBuf,
-        /// Also write every communication point as CSV.
-        #[arg(long, value_name = "FILE.csv")]
-        csv: Option<PathBuf>,
-        /// Override a start value, parsed by the variable's declared type
-        /// (e.g. `--set controller.nonlinear=false`). Repeatable.
-        #[arg(long = "set", value_name = "INSTANCE.VAR=VALUE")]
-        set: Vec<String>,
-        /// Override the stop time, seconds.
-        #[arg(long, value_name = "S", allow_hyphen_values = true)]
-        stop_time: Option<String>,
-        /// Override the communication step, seconds.
-        #[arg(long, value_name = "S", allow_hyphen_values = true)]
-        step: Option<String>,
-        /// Save every FMU's state at the point `--at T` to FILE (JSON), after the
-        /// exchange and recording of T and before its step; the run goes on to the
-        /// stop time. Needs canGetAndSetFMUstate and canSerializeFMUstate.
-        #[arg(long, value_name = "FILE", requires = "at")]
-        save_state: Option<PathBuf>,
-        /// The communication point for `--save-state`, seconds (on the step grid).
-        #[arg(
-            long,
-            value_name = "T",
-            requires = "save_state",
-            allow_hyphen_values = true
-        )]
-        at: Option<String>,
-        /// Continue a run from a state file of `--save-state`: its scenario (a scenario
-        /// or --set/--stop-time/--step given as well must match it), from the saved
-        /// point on; the MCAP holds the points from there.
-        #[arg(long, value_name = "FILE")]
-        resume: Option<PathBuf>,
-    },
+    Run(RunArgs),
     /// Linearize an FMU at an operating point from its directional derivatives:
     /// A, B, C, D (Model Exchange) or D (Co-Simulation only), and A's eigenvalues.
     Linearize {
@@ -124,6 +87,52 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+}
+
+/// Options of `cosim run`.
+#[derive(Debug, clap::Args)]
+struct RunArgs {
+    /// Scenario file (TOML). Relative FMU paths in it resolve against its directory.
+    scenario: Option<PathBuf>,
+    /// Where to write the MCAP log (its directory is created).
+    #[arg(long, value_name = "FILE.mcap", default_value = "out/run.mcap")]
+    out: PathBuf,
+    /// Also write every communication point as CSV.
+    #[arg(long, value_name = "FILE.csv")]
+    csv: Option<PathBuf>,
+    /// The encoding of the instances' MCAP messages: `json` (with a JSON Schema,
+    /// the default) or `protobuf` (with a FileDescriptorSet; smaller and cheaper
+    /// to write). Foxglove decodes both.
+    #[arg(long, value_name = "NAME", default_value = "json", value_parser = ["json", "protobuf"])]
+    encoding: String,
+    /// Override a start value, parsed by the variable's declared type
+    /// (e.g. `--set controller.nonlinear=false`). Repeatable.
+    #[arg(long = "set", value_name = "INSTANCE.VAR=VALUE")]
+    set: Vec<String>,
+    /// Override the stop time, seconds.
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    stop_time: Option<String>,
+    /// Override the communication step, seconds.
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    step: Option<String>,
+    /// Save every FMU's state at the point `--at T` to FILE (JSON), after the
+    /// exchange and recording of T and before its step; the run goes on to the
+    /// stop time. Needs canGetAndSetFMUstate and canSerializeFMUstate.
+    #[arg(long, value_name = "FILE", requires = "at")]
+    save_state: Option<PathBuf>,
+    /// The communication point for `--save-state`, seconds (on the step grid).
+    #[arg(
+        long,
+        value_name = "T",
+        requires = "save_state",
+        allow_hyphen_values = true
+    )]
+    at: Option<String>,
+    /// Continue a run from a state file of `--save-state`: its scenario (a scenario
+    /// or --set/--stop-time/--step given as well must match it), from the saved
+    /// point on; the MCAP holds the points from there.
+    #[arg(long, value_name = "FILE")]
+    resume: Option<PathBuf>,
 }
 
 /// Prints FMU warnings to stderr as they happen (errors end the run and are
@@ -224,22 +233,20 @@ struct RunOutcome {
     interrupted_at: Option<u64>,
 }
 
-/// `cosim run --save-state FILE --at T` and `--resume FILE`.
-struct StateOptions {
-    save_state: Option<PathBuf>,
-    at: Option<String>,
-    resume: Option<PathBuf>,
-}
-
-fn run(
-    scenario: Option<PathBuf>,
-    out: PathBuf,
-    csv: Option<PathBuf>,
-    set: Vec<String>,
-    stop_time: Option<String>,
-    step: Option<String>,
-    state: StateOptions,
-) -> Result<RunOutcome> {
+fn run(args: RunArgs) -> Result<RunOutcome> {
+    let RunArgs {
+        scenario,
+        out,
+        csv,
+        encoding,
+        set,
+        stop_time,
+        step,
+        save_state,
+        at,
+        resume,
+    } = args;
+    let encoding = Encoding::parse(&encoding).unwrap_or_default();
     // With --resume, a scenario on the command line must match the saved one.
     let given = scenario.is_some() || !set.is_empty() || stop_time.is_some() || step.is_some();
     let mut scenario = match &scenario {
@@ -256,7 +263,7 @@ fn run(
         scenario.step = parse_time("--step", text)?;
     }
 
-    let (mut simulation, resume_states) = match &state.resume {
+    let (mut simulation, resume_states) = match &resume {
         Some(file) => {
             let resume = harness::state_file::load_for_resume(file, given.then_some(&scenario))?;
             for note in &resume.notes {
@@ -266,7 +273,7 @@ fn run(
         }
         None => (Simulation::new(&scenario)?, None),
     };
-    if let Some(text) = &state.at {
+    if let Some(text) = &at {
         let k = harness::state_file::point_at(&simulation.grid(), text)?;
         if let Some(saved) = &resume_states
             && k < saved.point
@@ -292,7 +299,7 @@ fn run(
     }
     simulation.set_stop_flag(stop);
 
-    let mut mcap = McapWriter::create(&out)?;
+    let mut mcap = McapWriter::create_with(&out, encoding)?;
     let mut csv_writer = csv.as_deref().map(CsvWriter::create).transpose()?;
     let mut summary = SummaryObserver::new();
     // The study's own lines, for the study's scenarios only.
@@ -318,7 +325,7 @@ fn run(
     drop(observers);
     // Written even if the run failed after the save point.
     let mut saved_note = None;
-    if let Some(path) = &state.save_state {
+    if let Some(path) = &save_state {
         match harness::state_file::StateFile::from_simulation(&simulation) {
             Some(file) => {
                 file.write(path)?;
@@ -440,24 +447,7 @@ fn main() -> ExitCode {
         }
     };
     let result = match cli.command {
-        Command::Run {
-            scenario,
-            out,
-            csv,
-            set,
-            stop_time,
-            step,
-            save_state,
-            at,
-            resume,
-        } => {
-            let state = StateOptions {
-                save_state,
-                at,
-                resume,
-            };
-            run(scenario, out, csv, set, stop_time, step, state).map(|o| o.interrupted_at)
-        }
+        Command::Run(args) => run(args).map(|o| o.interrupted_at),
         Command::Linearize { fmu, at, json } => linearize(fmu, at, json).map(|()| None),
         Command::Info { fmu } => info(fmu).map(|()| None),
         Command::Design(args) => design_cmd::main(args).map(|()| None),

@@ -1,15 +1,159 @@
 //! The MCAP observer; see [`McapWriter`].
+//!
+//! # Why protobuf as the binary encoding
+//!
+//! Foxglove decodes `json`, `protobuf` and `cdr` (`ros2msg`) natively. Protobuf is
+//! chosen for the binary encoding because its schema is data, not text to parse: a
+//! `FileDescriptorSet` generated here from the modelDescription, with the FMI types
+//! mapped one to one (Real `double`, Integer and Enumeration `int32`, Boolean `bool`,
+//! String `string`) and, per field, the `json_name` option to carry the FMI name
+//! unchanged. A ROS 2 message definition could not keep upper-case names such as
+//! `Float64_continuous_input` at all (ROS 2 field names are lower case), so every
+//! such name would be changed with nothing in the schema to say what it was. Protobuf
+//! field names are identifiers, so names such as `der(x)` or `arm.angle` are still
+//! mapped ([`protobuf_field_name`]), and `json_name` keeps the original.
 
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{BufWriter, Seek, Write};
 use std::path::{Path, PathBuf};
 
+use prost::Message as _;
+use prost_types::field_descriptor_proto::{Label, Type};
+use prost_types::{DescriptorProto, FieldDescriptorProto, FileDescriptorProto, FileDescriptorSet};
 use serde_json::{Map, Value as Json, json};
 
 use super::{LogEntry, Observer, Point, RunEnd, RunSetup, push_json_value};
 use crate::error::{Error, Result};
-use crate::import::{ModelDescription, ScalarVariable, Status, VarType};
+use crate::import::{ModelDescription, ScalarVariable, Status, Value, VarType};
+
+/// How the instances' messages are encoded (`cosim run --encoding`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Encoding {
+    /// `json` with a `jsonschema` schema: readable by any script; the default.
+    #[default]
+    Json,
+    /// `protobuf` with a `FileDescriptorSet` schema: several times smaller and
+    /// cheaper to write.
+    Protobuf,
+}
+
+impl Encoding {
+    /// Every encoding, by its name.
+    pub const ALL: [Encoding; 2] = [Encoding::Json, Encoding::Protobuf];
+
+    /// The name: `json` or `protobuf` (also the MCAP message encoding).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Encoding::Json => "json",
+            Encoding::Protobuf => "protobuf",
+        }
+    }
+
+    /// The encoding of a name.
+    pub fn parse(name: &str) -> Option<Encoding> {
+        Encoding::ALL.into_iter().find(|e| e.as_str() == name)
+    }
+}
+
+impl std::fmt::Display for Encoding {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// The protobuf package of the instance messages.
+pub const PROTOBUF_PACKAGE: &str = "fmi";
+
+/// A protobuf identifier for an FMI name, by one rule: every character that is not an
+/// ASCII letter, digit or `_` becomes `_`, and a name that does not start with a
+/// letter gets the prefix `f_` (`der(x)` is `der_x_`, `arm.angle` is `arm_angle`,
+/// `2nd` is `f_2nd`). `taken` holds the names given so far; a name already taken gets
+/// `_2`, `_3`, ... appended. The FMI name itself stays in the field's `json_name`.
+pub fn protobuf_field_name(
+    fmi_name: &str,
+    taken: &mut std::collections::HashSet<String>,
+) -> String {
+    let mut name: String = fmi_name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if !name.starts_with(|c: char| c.is_ascii_alphabetic()) {
+        name.insert_str(0, "f_");
+    }
+    let mut candidate = name.clone();
+    let mut n = 2;
+    while !taken.insert(candidate.clone()) {
+        candidate = format!("{name}_{n}");
+        n += 1;
+    }
+    candidate
+}
+
+/// The protobuf type of an FMI type.
+fn protobuf_type(var_type: VarType) -> Type {
+    match var_type {
+        VarType::Real => Type::Double,
+        VarType::Integer | VarType::Enumeration => Type::Int32,
+        VarType::Boolean => Type::Bool,
+        VarType::String => Type::String,
+    }
+}
+
+/// The protobuf schema of an instance's messages: the fully qualified message name
+/// (`fmi.<modelName>`, the name mapped as a field name is) and the serialized
+/// `FileDescriptorSet` that declares it, one field per recorded variable, numbered
+/// from 1 in the order of the record, `json_name` the FMI name. Proto3; every field
+/// is written in every message.
+pub fn instance_protobuf_schema<'a>(
+    model: &ModelDescription,
+    variables: impl IntoIterator<Item = &'a ScalarVariable>,
+) -> (String, Vec<u8>) {
+    let message = protobuf_field_name(&model.model_name, &mut Default::default());
+    let mut taken = std::collections::HashSet::new();
+    let fields = variables
+        .into_iter()
+        .enumerate()
+        .map(|(i, v)| FieldDescriptorProto {
+            name: Some(protobuf_field_name(&v.name, &mut taken)),
+            number: Some(i as i32 + 1),
+            label: Some(Label::Optional as i32),
+            r#type: Some(protobuf_type(v.var_type) as i32),
+            json_name: Some(v.name.clone()),
+            ..Default::default()
+        })
+        .collect();
+    let file = FileDescriptorProto {
+        name: Some(format!("{PROTOBUF_PACKAGE}/{message}.proto")),
+        package: Some(PROTOBUF_PACKAGE.to_string()),
+        message_type: vec![DescriptorProto {
+            name: Some(message.clone()),
+            field: fields,
+            ..Default::default()
+        }],
+        syntax: Some("proto3".to_string()),
+        ..Default::default()
+    };
+    let set = FileDescriptorSet { file: vec![file] };
+    (format!("{PROTOBUF_PACKAGE}.{message}"), set.encode_to_vec())
+}
+
+/// Appends one value as protobuf field `number`.
+fn push_protobuf_value(buf: &mut Vec<u8>, number: u32, value: &Value) {
+    use prost::encoding;
+    match value {
+        Value::Real(v) => encoding::double::encode(number, v, buf),
+        Value::Integer(v) => encoding::int32::encode(number, v, buf),
+        Value::Boolean(v) => encoding::bool::encode(number, v, buf),
+        Value::String(v) => encoding::string::encode(number, v, buf),
+    }
+}
 
 /// The JSON Schema of `foxglove.Log` (the fields Foxglove's Log panel reads).
 pub const FOXGLOVE_LOG_SCHEMA: &str = r#"{
@@ -119,7 +263,7 @@ const ZSTD_LEVEL: u32 = 1;
 
 struct Channel {
     id: u16,
-    /// `"name":` for each recorded variable, pre-rendered.
+    /// `"name":` for each recorded variable, pre-rendered (JSON).
     keys: Vec<Vec<u8>>,
 }
 
@@ -128,11 +272,14 @@ struct Channel {
 /// Layout of the file:
 ///
 /// - one channel per instance, topic `/<instance>`, message encoding `json`, with a
-///   `jsonschema` schema generated from the modelDescription ([`instance_json_schema`]);
-///   one message per communication point holding every input and output by name,
+///   `jsonschema` schema generated from the modelDescription ([`instance_json_schema`]),
+///   or with [`Encoding::Protobuf`] message encoding `protobuf` and a
+///   `FileDescriptorSet` schema ([`instance_protobuf_schema`]); one message per
+///   communication point holding every input and output by name,
 ///   `log_time = publish_time = t_k` in ns and `sequence = k`;
 /// - `/log`, schema `foxglove.Log` ([`FOXGLOVE_LOG_SCHEMA`]): FMU log messages, with
-///   the instance as `name` and the FMI log category as `file`;
+///   the instance as `name` and the FMI log category as `file` (JSON in either
+///   encoding: the log is a handful of messages);
 /// - a metadata record `cosim` with the resolved scenario (TOML), the GUIDs and the
 ///   harness version.
 ///
@@ -151,24 +298,36 @@ pub struct McapWriter<W: Write + Seek = BufWriter<File>> {
     log_channel: u16,
     log_sequence: u32,
     buffer: Vec<u8>,
+    encoding: Encoding,
 }
 
 impl McapWriter<BufWriter<File>> {
-    /// Creates (or truncates) `path`, creating its parent directory if needed.
+    /// Creates (or truncates) `path`, creating its parent directory if needed; JSON
+    /// messages.
     pub fn create(path: &Path) -> Result<Self> {
+        McapWriter::create_with(path, Encoding::Json)
+    }
+
+    /// [`create`](Self::create) with the instances' messages in `encoding`.
+    pub fn create_with(path: &Path, encoding: Encoding) -> Result<Self> {
         if let Some(parent) = path.parent()
             && !parent.as_os_str().is_empty()
         {
             std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, e))?;
         }
         let file = File::create(path).map_err(|e| Error::io(path, e))?;
-        McapWriter::new(BufWriter::new(file), path)
+        McapWriter::with_encoding(BufWriter::new(file), path, encoding)
     }
 }
 
 impl<W: Write + Seek> McapWriter<W> {
-    /// Writes MCAP to `out`; `name` identifies it in error messages.
+    /// Writes MCAP to `out`; `name` identifies it in error messages. JSON messages.
     pub fn new(out: W, name: &Path) -> Result<Self> {
+        McapWriter::with_encoding(out, name, Encoding::Json)
+    }
+
+    /// [`new`](Self::new) with the instances' messages in `encoding`.
+    pub fn with_encoding(out: W, name: &Path, encoding: Encoding) -> Result<Self> {
         let writer = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .compression_level(ZSTD_LEVEL)
@@ -187,6 +346,7 @@ impl<W: Write + Seek> McapWriter<W> {
             log_channel: 0,
             log_sequence: 0,
             buffer: Vec::with_capacity(1024),
+            encoding,
         })
     }
 
@@ -262,17 +422,29 @@ impl<W: Write + Seek> Observer for McapWriter<W> {
     fn start(&mut self, setup: &RunSetup) -> Result<()> {
         let no_metadata = BTreeMap::new();
         let mut channels = Vec::new();
+        let encoding = self.encoding;
         for instance in &setup.instances {
             let model = &instance.model_description;
-            let schema = instance_json_schema(model, instance.recorded_variables());
+            let (schema_name, schema_encoding, schema) = match encoding {
+                Encoding::Json => (
+                    model.model_name.clone(),
+                    "jsonschema",
+                    instance_json_schema(model, instance.recorded_variables()).into_bytes(),
+                ),
+                Encoding::Protobuf => {
+                    let (name, data) =
+                        instance_protobuf_schema(model, instance.recorded_variables());
+                    (name, "protobuf", data)
+                }
+            };
             let writer = self.writer()?;
             let result = writer
-                .add_schema(&model.model_name, "jsonschema", schema.as_bytes())
+                .add_schema(&schema_name, schema_encoding, &schema)
                 .and_then(|schema_id| {
                     writer.add_channel(
                         schema_id,
                         &format!("/{}", instance.name),
-                        "json",
+                        encoding.as_str(),
                         &no_metadata,
                     )
                 });
@@ -305,15 +477,24 @@ impl<W: Write + Seek> Observer for McapWriter<W> {
         let mut buffer = std::mem::take(&mut self.buffer);
         for (channel, values) in self.channels.iter().zip(point.values) {
             buffer.clear();
-            buffer.push(b'{');
-            for (i, (key, value)) in channel.keys.iter().zip(values).enumerate() {
-                if i > 0 {
-                    buffer.push(b',');
+            match self.encoding {
+                Encoding::Json => {
+                    buffer.push(b'{');
+                    for (i, (key, value)) in channel.keys.iter().zip(values).enumerate() {
+                        if i > 0 {
+                            buffer.push(b',');
+                        }
+                        buffer.extend_from_slice(key);
+                        push_json_value(&mut buffer, value);
+                    }
+                    buffer.push(b'}');
                 }
-                buffer.extend_from_slice(key);
-                push_json_value(&mut buffer, value);
+                Encoding::Protobuf => {
+                    for (number, value) in (1..).zip(values) {
+                        push_protobuf_value(&mut buffer, number, value);
+                    }
+                }
             }
-            buffer.push(b'}');
             let header = mcap::records::MessageHeader {
                 channel_id: channel.id,
                 // MCAP sequences are 32 bits; they wrap after 4e9 points.
@@ -353,5 +534,84 @@ impl<W: Write + Seek> Observer for McapWriter<W> {
 impl<W: Write + Seek> Drop for McapWriter<W> {
     fn drop(&mut self) {
         let _ = McapWriter::finish(self);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn protobuf_names_follow_one_rule_and_never_collide() {
+        let mut taken = std::collections::HashSet::new();
+        let names: Vec<String> = [
+            "der(x)",
+            "arm.angle",
+            "arm_angle",
+            "2nd",
+            "Float64_in",
+            "arm.angle",
+        ]
+        .iter()
+        .map(|n| protobuf_field_name(n, &mut taken))
+        .collect();
+        assert_eq!(
+            names,
+            [
+                "der_x_",
+                "arm_angle",
+                "arm_angle_2",
+                "f_2nd",
+                "Float64_in",
+                "arm_angle_3"
+            ]
+        );
+    }
+
+    #[test]
+    fn the_protobuf_schema_keeps_the_fmi_names_and_types() {
+        let xml = r#"<fmiModelDescription fmiVersion="2.0" modelName="My Model" guid="g">
+<CoSimulation modelIdentifier="M"/><ModelVariables>
+<ScalarVariable name="der(x)" valueReference="0" causality="output"><Real/></ScalarVariable>
+<ScalarVariable name="n" valueReference="1" causality="output" variability="discrete"><Integer/></ScalarVariable>
+<ScalarVariable name="on" valueReference="2" causality="input" variability="discrete"><Boolean start="false"/></ScalarVariable>
+<ScalarVariable name="s" valueReference="3" causality="input" variability="discrete"><String start=""/></ScalarVariable>
+</ModelVariables></fmiModelDescription>"#;
+        let md = ModelDescription::parse(Path::new("m.fmu"), xml).unwrap();
+        let (name, data) = instance_protobuf_schema(&md, &md.variables);
+        assert_eq!(name, "fmi.My_Model");
+        let set = FileDescriptorSet::decode(data.as_slice()).unwrap();
+        let message = &set.file[0].message_type[0];
+        let fields: Vec<(&str, &str, i32, Type)> = message
+            .field
+            .iter()
+            .map(|f| (f.name(), f.json_name(), f.number(), f.r#type()))
+            .collect();
+        assert_eq!(
+            fields,
+            [
+                ("der_x_", "der(x)", 1, Type::Double),
+                ("n", "n", 2, Type::Int32),
+                ("on", "on", 3, Type::Bool),
+                ("s", "s", 4, Type::String),
+            ]
+        );
+        // A message: every field, in order, with protobuf's wire format.
+        let mut buf = Vec::new();
+        for (number, value) in (1..).zip([
+            Value::Real(0.5),
+            Value::Integer(-1),
+            Value::Boolean(true),
+            Value::String("é".into()),
+        ]) {
+            push_protobuf_value(&mut buf, number, &value);
+        }
+        let mut expected = vec![0x09];
+        expected.extend_from_slice(&0.5f64.to_le_bytes());
+        expected.extend_from_slice(&[
+            0x10, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0x01,
+        ]);
+        expected.extend_from_slice(&[0x18, 0x01, 0x22, 0x02, 0xc3, 0xa9]);
+        assert_eq!(buf, expected);
     }
 }

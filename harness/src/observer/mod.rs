@@ -17,7 +17,10 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 
 pub use self::csv::CsvWriter;
-pub use self::mcap::{FOXGLOVE_LOG_SCHEMA, McapWriter, instance_json_schema};
+pub use self::mcap::{
+    Encoding, FOXGLOVE_LOG_SCHEMA, McapWriter, PROTOBUF_PACKAGE, instance_json_schema,
+    instance_protobuf_schema, protobuf_field_name,
+};
 use crate::error::Result;
 use crate::import::{LogMessage, ModelDescription, ScalarVariable, Value};
 use crate::scenario::TimeGrid;
