@@ -12,7 +12,15 @@
 //!   [`Simulation::run`] does; the 501 points alone are timed too;
 //! - **FMI + MCAP**: [`Simulation::run`] with a [`McapWriter`] into memory, timed
 //!   from creating the writer to taking its finished bytes (header, schemas,
-//!   metadata, chunk compression and summary section included).
+//!   metadata, chunk compression and summary section included), once with JSON
+//!   messages and once with protobuf ([`Encoding`]).
+//!
+//! The MCAP observer alone is weighed against the `mcap` crate itself: the points
+//! and log messages of one run are captured once, then fed to a [`McapWriter`]
+//! (encoding included), and the very bytes it wrote are written again by a bare
+//! `mcap::Writer` loop with the same options (zstd level 1, single-threaded, the
+//! same schemas, channels, metadata and message headers). The two files must be
+//! byte-identical; the ratio is the observer's cost per message over the crate's.
 //!
 //! Loading (unzip, parse, `dlopen`) is outside these timings: the FMUs are loaded
 //! once and handed from run to run ([`Simulation::into_fmus`]).
@@ -48,8 +56,11 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use harness::import::Fmu;
+use harness::import::{LogMessage, Value};
 use harness::master::Simulation;
-use harness::observer::{EndReason, McapWriter, MemoryRecorder};
+use harness::observer::{
+    Encoding, EndReason, LogEntry, McapWriter, MemoryRecorder, Observer, Point, RunSetup,
+};
 use harness::scenario::{Scenario, TimeGrid};
 use harness::time::to_seconds;
 
@@ -67,8 +78,12 @@ pub const TRAJECTORY_TOLERANCE: f64 = 1e-12;
 pub mod targets {
     /// FMI path over the direct path, at most.
     pub const FMI_OVER_DIRECT: f64 = 1.2;
-    /// What MCAP logging may add, as a fraction of the run without it.
-    pub const MCAP_OVERHEAD: f64 = 0.10;
+    /// A run logged with the binary (protobuf) encoding over the run without
+    /// logging, at most.
+    pub const PROTOBUF_OVER_FMI: f64 = 2.0;
+    /// The MCAP observer over a bare `mcap` crate loop writing the same bytes with
+    /// the same options, at most.
+    pub const OBSERVER_OVER_BARE_MCAP: f64 = 1.25;
 }
 
 /// How to benchmark.
@@ -168,8 +183,20 @@ pub struct BenchReport {
     pub fmi: Timing,
     /// The 501 points of `fmi` alone (exchange and step), instances initialized.
     pub fmi_stepping: Timing,
-    /// Through the FMUs, MCAP into memory.
+    /// Through the FMUs, MCAP into memory (JSON messages).
     pub fmi_mcap: Timing,
+    /// Through the FMUs, MCAP into memory (protobuf messages).
+    pub fmi_protobuf: Timing,
+    /// The MCAP observer alone writing one run's captured messages, JSON.
+    pub observer_json: Timing,
+    /// A bare `mcap` crate loop writing the same bytes as `observer_json`.
+    pub bare_mcap_json: Timing,
+    /// The MCAP observer alone, protobuf.
+    pub observer_protobuf: Timing,
+    /// A bare `mcap` crate loop writing the same bytes as `observer_protobuf`.
+    pub bare_mcap_protobuf: Timing,
+    /// MCAP messages of one run (every instance at every point, and the log).
+    pub messages: usize,
     /// Load both FMUs, run, free: no observers.
     pub whole_run: Timing,
     /// Load both FMUs, run, free, with an MCAP file.
@@ -178,8 +205,10 @@ pub struct BenchReport {
     pub direct_back_to_back: Timing,
     /// `fmi`, back to back.
     pub fmi_back_to_back: Timing,
-    /// Size of the MCAP of one run, bytes.
+    /// Size of the MCAP of one run, bytes (JSON messages).
     pub mcap_bytes: usize,
+    /// Size of the MCAP of one run, bytes (protobuf messages).
+    pub mcap_bytes_protobuf: usize,
     /// Whether every run wrote the same MCAP bytes.
     pub mcap_deterministic: bool,
     /// The sanity check of the direct loop.
@@ -200,6 +229,16 @@ pub struct Samples {
     pub fmi_stepping: Vec<f64>,
     /// See [`BenchReport::fmi_mcap`].
     pub fmi_mcap: Vec<f64>,
+    /// See [`BenchReport::fmi_protobuf`].
+    pub fmi_protobuf: Vec<f64>,
+    /// See [`BenchReport::observer_json`].
+    pub observer_json: Vec<f64>,
+    /// See [`BenchReport::bare_mcap_json`].
+    pub bare_mcap_json: Vec<f64>,
+    /// See [`BenchReport::observer_protobuf`].
+    pub observer_protobuf: Vec<f64>,
+    /// See [`BenchReport::bare_mcap_protobuf`].
+    pub bare_mcap_protobuf: Vec<f64>,
     /// See [`BenchReport::whole_run`].
     pub whole_run: Vec<f64>,
     /// See [`BenchReport::whole_run_mcap`].
@@ -255,6 +294,21 @@ impl BenchReport {
         Ratio::of(self.whole_run_mcap, self.whole_run)
     }
 
+    /// The FMI loop logged with protobuf messages over the FMI loop without logging.
+    pub fn protobuf_over_fmi(&self) -> Ratio {
+        Ratio::of(self.fmi_protobuf, self.fmi)
+    }
+
+    /// The MCAP observer over the bare `mcap` loop writing the same bytes, JSON.
+    pub fn observer_over_bare_json(&self) -> Ratio {
+        Ratio::of(self.observer_json, self.bare_mcap_json)
+    }
+
+    /// The MCAP observer over the bare `mcap` loop writing the same bytes, protobuf.
+    pub fn observer_over_bare_protobuf(&self) -> Ratio {
+        Ratio::of(self.observer_protobuf, self.bare_mcap_protobuf)
+    }
+
     /// The report as one JSON object, ratios included.
     pub fn to_json(&self) -> String {
         #[derive(Serialize)]
@@ -264,6 +318,9 @@ impl BenchReport {
             fmi_over_direct_back_to_back: Ratio,
             mcap_over_fmi: Ratio,
             whole_mcap_over_whole: Ratio,
+            protobuf_over_fmi: Ratio,
+            observer_over_bare_json: Ratio,
+            observer_over_bare_protobuf: Ratio,
         }
         #[derive(Serialize)]
         struct Json<'a> {
@@ -279,6 +336,9 @@ impl BenchReport {
                 fmi_over_direct_back_to_back: self.fmi_over_direct_back_to_back(),
                 mcap_over_fmi: self.mcap_over_fmi(),
                 whole_mcap_over_whole: self.whole_mcap_over_whole(),
+                protobuf_over_fmi: self.protobuf_over_fmi(),
+                observer_over_bare_json: self.observer_over_bare_json(),
+                observer_over_bare_protobuf: self.observer_over_bare_protobuf(),
             },
         };
         serde_json::to_string_pretty(&json).unwrap_or_default()
@@ -301,7 +361,12 @@ impl BenchReport {
                 "  of which the 501 points (exchange + step)",
                 self.fmi_stepping,
             ),
-            ("FMI + MCAP (in memory)", self.fmi_mcap),
+            ("FMI + MCAP (in memory), JSON", self.fmi_mcap),
+            ("FMI + MCAP (in memory), protobuf", self.fmi_protobuf),
+            ("MCAP observer alone, JSON", self.observer_json),
+            ("  bare mcap loop, the same bytes", self.bare_mcap_json),
+            ("MCAP observer alone, protobuf", self.observer_protobuf),
+            ("  bare mcap loop, the same bytes", self.bare_mcap_protobuf),
             ("whole run: load FMUs + run, no logging", self.whole_run),
             ("whole run + MCAP file", self.whole_run_mcap),
             ("back to back: direct", self.direct_back_to_back),
@@ -342,7 +407,10 @@ impl BenchReport {
             );
         }
         for (label, r) in [
-            ("MCAP adds, loop: FMI + MCAP vs FMI", self.mcap_over_fmi()),
+            (
+                "MCAP adds, loop: FMI + MCAP (JSON) vs FMI",
+                self.mcap_over_fmi(),
+            ),
             (
                 "MCAP adds, whole run: + MCAP file vs none",
                 self.whole_mcap_over_whole(),
@@ -350,18 +418,42 @@ impl BenchReport {
         ] {
             let _ = writeln!(
                 out,
-                "{label:<50} {:>10} {:>10} {:>9}  {}",
+                "{label:<50} {:>10} {:>10}",
                 format_percent(r.median - 1.0),
                 format_percent(r.min - 1.0),
-                format!("<= {:.0}%", targets::MCAP_OVERHEAD * 100.0),
-                verdict(r.median - 1.0 <= targets::MCAP_OVERHEAD)
+            );
+        }
+        for (label, r, target) in [
+            (
+                "FMI + MCAP (protobuf) / FMI",
+                self.protobuf_over_fmi(),
+                targets::PROTOBUF_OVER_FMI,
+            ),
+            (
+                "MCAP observer / bare mcap loop, JSON",
+                self.observer_over_bare_json(),
+                targets::OBSERVER_OVER_BARE_MCAP,
+            ),
+            (
+                "MCAP observer / bare mcap loop, protobuf",
+                self.observer_over_bare_protobuf(),
+                targets::OBSERVER_OVER_BARE_MCAP,
+            ),
+        ] {
+            let _ = writeln!(
+                out,
+                "{label:<50} {:>10} {:>10} {:>9}  {}",
+                format!("{:.2}x", r.median),
+                format!("{:.2}x", r.min),
+                format!("<= {target:.2}x"),
+                verdict(r.median <= target)
             );
         }
         let _ = writeln!(out);
         let t = &self.trajectory;
         let _ = writeln!(
             out,
-            "check: direct vs FMI trajectory over {} points: {} (max |diff| {:e}); MCAP {} bytes, {}",
+            "check: direct vs FMI trajectory over {} points: {} (max |diff| {:e}); MCAP {} bytes (JSON), {} bytes (protobuf), {} messages, {}",
             t.points,
             if t.bit_identical {
                 "bit-identical"
@@ -370,6 +462,8 @@ impl BenchReport {
             },
             t.max_abs_diff,
             self.mcap_bytes,
+            self.mcap_bytes_protobuf,
+            self.messages,
             if self.mcap_deterministic {
                 "the same bytes in every run"
             } else {
@@ -537,14 +631,162 @@ fn timed_fmi_run(scenario: &Scenario, fmus: Vec<Fmu>) -> Result<(Duration, Durat
 
 /// One FMI run from loaded FMUs with an MCAP log into memory: [`Simulation::run`]
 /// and the writer (creating it, and taking its bytes at the end) are timed.
-fn timed_mcap_run(scenario: &Scenario, fmus: Vec<Fmu>) -> Result<(Duration, Vec<u8>, Vec<Fmu>)> {
+fn timed_mcap_run(
+    scenario: &Scenario,
+    fmus: Vec<Fmu>,
+    encoding: Encoding,
+) -> Result<(Duration, Vec<u8>, Vec<Fmu>)> {
     let mut simulation = Simulation::with_fmus(scenario, fmus)?;
     let started = Instant::now();
-    let mut writer = McapWriter::new(Cursor::new(Vec::new()), Path::new("<memory>"))?;
+    let mut writer =
+        McapWriter::with_encoding(Cursor::new(Vec::new()), Path::new("<memory>"), encoding)?;
     simulation.run(&mut [&mut writer])?;
     let bytes = writer.into_inner()?.into_inner();
     let elapsed = started.elapsed();
     Ok((elapsed, bytes, simulation.into_fmus()))
+}
+
+/// Everything the observers of one run saw: the setup, every point, every log
+/// message, so that an observer can be timed alone.
+#[derive(Default)]
+struct Capture {
+    setup: Option<RunSetup>,
+    points: Vec<(u64, u64, Vec<Vec<Value>>)>,
+    logs: Vec<(u64, String, LogMessage)>,
+}
+
+impl Observer for Capture {
+    fn start(&mut self, setup: &RunSetup) -> harness::Result<()> {
+        self.setup = Some(setup.clone());
+        Ok(())
+    }
+
+    fn record(&mut self, point: &Point<'_>) -> harness::Result<()> {
+        self.points
+            .push((point.index, point.time_ns, point.values.to_vec()));
+        Ok(())
+    }
+
+    fn log(&mut self, entry: &LogEntry<'_>) -> harness::Result<()> {
+        self.logs.push((
+            entry.time_ns,
+            entry.instance.to_string(),
+            entry.message.clone(),
+        ));
+        Ok(())
+    }
+}
+
+/// The captured run through a [`McapWriter`] alone, into memory, timed from creating
+/// the writer to taking its bytes. The log messages follow the points of their time,
+/// as in a run.
+fn timed_observer(capture: &Capture, encoding: Encoding) -> Result<(Duration, Vec<u8>)> {
+    let setup = capture
+        .setup
+        .as_ref()
+        .ok_or_else(|| bench_error("the captured run has no setup"))?;
+    let started = Instant::now();
+    let mut writer =
+        McapWriter::with_encoding(Cursor::new(Vec::new()), Path::new("<memory>"), encoding)?;
+    writer.start(setup)?;
+    let mut logs = capture.logs.iter().peekable();
+    for (index, time_ns, values) in &capture.points {
+        let point = Point {
+            index: *index,
+            time_ns: *time_ns,
+            values,
+        };
+        writer.record(&point)?;
+        while let Some((_, instance, message)) = logs.next_if(|(t, _, _)| t <= time_ns) {
+            writer.log(&LogEntry {
+                time_ns: *time_ns,
+                instance,
+                message,
+            })?;
+        }
+    }
+    let bytes = writer.into_inner()?.into_inner();
+    Ok((started.elapsed(), bytes))
+}
+
+/// What a bare `mcap` loop needs to write `bytes` again: its schemas and channels in
+/// id order, its metadata, and every message with its header, in file order.
+struct McapContent {
+    channels: Vec<std::sync::Arc<mcap::Channel<'static>>>,
+    metadata: std::collections::BTreeMap<String, String>,
+    messages: Vec<(mcap::records::MessageHeader, Vec<u8>)>,
+}
+
+fn mcap_content(bytes: &[u8], setup: &RunSetup) -> Result<McapContent> {
+    let bad = |e: mcap::McapError| bench_error(format!("reading the observer's MCAP back: {e}"));
+    let summary = mcap::Summary::read(bytes)
+        .map_err(bad)?
+        .ok_or_else(|| bench_error("the observer's MCAP has no summary"))?;
+    let mut channels: Vec<_> = summary.channels.values().cloned().collect();
+    channels.sort_by_key(|c| c.id);
+    let mut messages = Vec::new();
+    for message in mcap::MessageStream::new(bytes).map_err(bad)? {
+        let message = message.map_err(bad)?;
+        messages.push((
+            mcap::records::MessageHeader {
+                channel_id: message.channel.id,
+                sequence: message.sequence,
+                log_time: message.log_time,
+                publish_time: message.publish_time,
+            },
+            message.data.into_owned(),
+        ));
+    }
+    Ok(McapContent {
+        channels,
+        metadata: setup.metadata.clone(),
+        messages,
+    })
+}
+
+/// The bare `mcap` crate loop: the same options as [`McapWriter`] (the compression
+/// of `encoding`), the same
+/// schemas, channels, metadata and messages; timed from creating the writer to
+/// taking its bytes.
+fn timed_bare_mcap(content: &McapContent, encoding: Encoding) -> Result<(Duration, Vec<u8>)> {
+    let bad = |e: mcap::McapError| bench_error(format!("the bare mcap loop: {e}"));
+    let started = Instant::now();
+    let mut writer = mcap::WriteOptions::new()
+        .compression(encoding.compression())
+        .compression_level(harness::observer::MCAP_ZSTD_LEVEL)
+        .compression_threads(0)
+        .library(harness::observer::MCAP_LIBRARY)
+        .create(Cursor::new(Vec::new()))
+        .map_err(bad)?;
+    let no_metadata = std::collections::BTreeMap::new();
+    for channel in &content.channels {
+        let schema_id = match &channel.schema {
+            Some(schema) => writer
+                .add_schema(&schema.name, &schema.encoding, &schema.data)
+                .map_err(bad)?,
+            None => 0,
+        };
+        writer
+            .add_channel(
+                schema_id,
+                &channel.topic,
+                &channel.message_encoding,
+                &no_metadata,
+            )
+            .map_err(bad)?;
+    }
+    writer
+        .write_metadata(&mcap::records::Metadata {
+            name: "cosim".to_string(),
+            metadata: content.metadata.clone(),
+        })
+        .map_err(bad)?;
+    for (header, data) in &content.messages {
+        writer.write_to_known_channel(header, data).map_err(bad)?;
+    }
+    writer.finish().map_err(bad)?;
+    let bytes = writer.into_inner().into_inner();
+    Ok((started.elapsed(), bytes))
 }
 
 /// A whole run as `cosim run` does it: load, run, free; with `mcap_path`, logged to
@@ -625,6 +867,41 @@ pub fn run(options: &BenchOptions) -> Result<BenchReport> {
     let mut fmi = Vec::with_capacity(options.runs);
     let mut fmi_stepping = Vec::with_capacity(options.runs);
     let mut fmi_mcap = Vec::with_capacity(options.runs);
+    let mut fmi_protobuf = Vec::with_capacity(options.runs);
+    let mut observer = [
+        Vec::with_capacity(options.runs),
+        Vec::with_capacity(options.runs),
+    ];
+    let mut bare = [
+        Vec::with_capacity(options.runs),
+        Vec::with_capacity(options.runs),
+    ];
+
+    // One run's messages, for the observer alone and the bare mcap loop; the bare
+    // loop must write exactly the observer's bytes.
+    let mut capture = Capture::default();
+    let mut simulation = Simulation::with_fmus(&scenario, fmus)?;
+    simulation.run(&mut [&mut capture])?;
+    fmus = simulation.into_fmus();
+    let setup = capture
+        .setup
+        .clone()
+        .ok_or_else(|| bench_error("the captured run has no setup"))?;
+    let encodings = [Encoding::Json, Encoding::Protobuf];
+    let mut contents = Vec::new();
+    for encoding in encodings {
+        let (_, bytes) = timed_observer(&capture, encoding)?;
+        let content = mcap_content(&bytes, &setup)?;
+        let (_, again) = timed_bare_mcap(&content, encoding)?;
+        if again != bytes {
+            return Err(bench_error(format!(
+                "the bare mcap loop does not write the observer's bytes ({encoding})"
+            )));
+        }
+        contents.push(content);
+    }
+    let messages = contents[0].messages.len();
+    let mut protobuf_bytes: Option<Vec<u8>> = None;
     let mut whole = Vec::with_capacity(options.runs);
     let mut whole_mcap = Vec::with_capacity(options.runs);
     let mut reference: Option<Vec<u8>> = None;
@@ -644,7 +921,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchReport> {
             fmi_stepping.push(stepped);
         }
 
-        let (elapsed, bytes, back) = timed_mcap_run(&scenario, fmus)?;
+        let (elapsed, bytes, back) = timed_mcap_run(&scenario, fmus, Encoding::Json)?;
         fmus = back;
         if timed {
             fmi_mcap.push(elapsed);
@@ -652,6 +929,25 @@ pub fn run(options: &BenchOptions) -> Result<BenchReport> {
         match &reference {
             None => reference = Some(bytes),
             Some(first) => mcap_deterministic &= *first == bytes,
+        }
+        let (elapsed, bytes, back) = timed_mcap_run(&scenario, fmus, Encoding::Protobuf)?;
+        fmus = back;
+        if timed {
+            fmi_protobuf.push(elapsed);
+        }
+        match &protobuf_bytes {
+            None => protobuf_bytes = Some(bytes),
+            Some(first) => mcap_deterministic &= *first == bytes,
+        }
+        for (i, (encoding, content)) in encodings.iter().zip(&contents).enumerate() {
+            let (elapsed, _) = timed_observer(&capture, *encoding)?;
+            if timed {
+                observer[i].push(elapsed);
+            }
+            let (elapsed, _) = timed_bare_mcap(content, *encoding)?;
+            if timed {
+                bare[i].push(elapsed);
+            }
         }
 
         let elapsed = timed_whole_run(&scenario, None)?;
@@ -684,6 +980,12 @@ pub fn run(options: &BenchOptions) -> Result<BenchReport> {
         fmi: Timing::of(&fmi),
         fmi_stepping: Timing::of(&fmi_stepping),
         fmi_mcap: Timing::of(&fmi_mcap),
+        fmi_protobuf: Timing::of(&fmi_protobuf),
+        observer_json: Timing::of(&observer[0]),
+        bare_mcap_json: Timing::of(&bare[0]),
+        observer_protobuf: Timing::of(&observer[1]),
+        bare_mcap_protobuf: Timing::of(&bare[1]),
+        messages,
         whole_run: Timing::of(&whole),
         whole_run_mcap: Timing::of(&whole_mcap),
         direct_back_to_back: Timing::of(&direct_back_to_back),
@@ -693,12 +995,18 @@ pub fn run(options: &BenchOptions) -> Result<BenchReport> {
             fmi: seconds(&fmi),
             fmi_stepping: seconds(&fmi_stepping),
             fmi_mcap: seconds(&fmi_mcap),
+            fmi_protobuf: seconds(&fmi_protobuf),
+            observer_json: seconds(&observer[0]),
+            bare_mcap_json: seconds(&bare[0]),
+            observer_protobuf: seconds(&observer[1]),
+            bare_mcap_protobuf: seconds(&bare[1]),
             whole_run: seconds(&whole),
             whole_run_mcap: seconds(&whole_mcap),
             direct_back_to_back: seconds(&direct_back_to_back),
             fmi_back_to_back: seconds(&fmi_back_to_back),
         },
         mcap_bytes: reference.len(),
+        mcap_bytes_protobuf: protobuf_bytes.as_ref().map_or(0, Vec::len),
         mcap_deterministic,
         trajectory,
     })

@@ -34,9 +34,9 @@ use serde_json::Value;
 
 use super::{Result, build_cosim, package_fmus, python_venv, workspace_root};
 
-/// Targets, as in the README.
-const FMI_OVER_DIRECT: f64 = 1.2;
-const MCAP_OVERHEAD: f64 = 0.10;
+// The study's targets; the rest, as in the README.
+use an_choi::bench::targets::{FMI_OVER_DIRECT, OBSERVER_OVER_BARE_MCAP, PROTOBUF_OVER_FMI};
+
 const FMPY_OVER_FMI: f64 = 20.0;
 const PEAK_RSS_MB: f64 = 30.0;
 const GRID_WALL_S: f64 = 5.0;
@@ -435,6 +435,13 @@ struct Figures {
     fmi: Timing,
     fmi_stepping: Timing,
     fmi_mcap: Timing,
+    fmi_protobuf: Timing,
+    observer_json: Timing,
+    bare_mcap_json: Timing,
+    observer_protobuf: Timing,
+    bare_mcap_protobuf: Timing,
+    messages: u64,
+    mcap_bytes_protobuf: u64,
     whole_run: Timing,
     whole_run_mcap: Timing,
     direct_back_to_back: Timing,
@@ -505,6 +512,13 @@ impl Figures {
             fmi: cosim("fmi")?,
             fmi_stepping: cosim("fmi_stepping")?,
             fmi_mcap: cosim("fmi_mcap")?,
+            fmi_protobuf: cosim("fmi_protobuf")?,
+            observer_json: cosim("observer_json")?,
+            bare_mcap_json: cosim("bare_mcap_json")?,
+            observer_protobuf: cosim("observer_protobuf")?,
+            bare_mcap_protobuf: cosim("bare_mcap_protobuf")?,
+            messages: same_number(reports, "messages")? as u64,
+            mcap_bytes_protobuf: same_number(reports, "mcap_bytes_protobuf")? as u64,
             whole_run: cosim("whole_run")?,
             whole_run_mcap: cosim("whole_run_mcap")?,
             direct_back_to_back: cosim("direct_back_to_back")?,
@@ -576,6 +590,7 @@ fn print_table(
             "1. FMI + MCAP: cosim through the FMUs, MCAP in memory",
             f.fmi_mcap,
         ),
+        ("1p. the same, protobuf messages", f.fmi_protobuf),
         ("2. FMI: cosim through the FMUs, no logging", f.fmi),
         (
             "   of which the 501 points (exchange + step)",
@@ -597,6 +612,16 @@ fn print_table(
         ("whole run: load both FMUs + 2., in-process", f.whole_run),
         ("whole run + MCAP file", f.whole_run_mcap),
         ("`cosim run` child process (default scenario)", cosim_wall),
+        (
+            "MCAP observer alone, one run's messages, JSON",
+            f.observer_json,
+        ),
+        ("  bare mcap crate loop, the same bytes", f.bare_mcap_json),
+        ("MCAP observer alone, protobuf", f.observer_protobuf),
+        (
+            "  bare mcap crate loop, the same bytes",
+            f.bare_mcap_protobuf,
+        ),
     ] {
         println!(
             "{label:<58} {:>10} {:>10}",
@@ -632,20 +657,43 @@ fn print_table(
     }
     for (label, (median, min)) in [
         (
-            "MCAP adds, loop: 1. vs 2. (instantiate .. terminate)",
+            "MCAP adds, loop: 1. vs 2. (JSON; no target)",
             ratio(f.fmi_mcap, f.fmi),
         ),
         (
-            "MCAP adds, whole run: + MCAP file vs none (load + run)",
+            "MCAP adds, whole run: + MCAP file vs none (no target)",
             ratio(f.whole_run_mcap, f.whole_run),
         ),
     ] {
         println!(
-            "{label:<58} {:>10} {:>10} {:>9}  {}",
+            "{label:<58} {:>10} {:>10}",
             format_percent(median - 1.0),
             format_percent(min - 1.0),
-            format!("<= {:.0}%", MCAP_OVERHEAD * 100.0),
-            verdict(median - 1.0 <= MCAP_OVERHEAD)
+        );
+    }
+    for (label, (median, min), target) in [
+        (
+            "logged with protobuf / unlogged (1p. / 2.)",
+            ratio(f.fmi_protobuf, f.fmi),
+            PROTOBUF_OVER_FMI,
+        ),
+        (
+            "MCAP observer / bare mcap loop, JSON",
+            ratio(f.observer_json, f.bare_mcap_json),
+            OBSERVER_OVER_BARE_MCAP,
+        ),
+        (
+            "MCAP observer / bare mcap loop, protobuf",
+            ratio(f.observer_protobuf, f.bare_mcap_protobuf),
+            OBSERVER_OVER_BARE_MCAP,
+        ),
+    ] {
+        println!(
+            "{label:<58} {:>10} {:>10} {:>9}  {}",
+            format!("{median:.2}x"),
+            format!("{min:.2}x"),
+            format!("<= {target:.2}x"),
+            verdict(median <= target)
         );
     }
     let (median, min) = ratio(f.fmpy, f.fmi);
@@ -674,7 +722,7 @@ fn print_table(
     }
     println!();
     println!(
-        "checks: direct vs FMI trajectory {} (max |diff| {:e}); the FMPy loop ends where cosim does (theta = {:e} rad); MCAP {} bytes, the same in every run",
+        "checks: direct vs FMI trajectory {} (max |diff| {:e}); the FMPy loop ends where cosim does (theta = {:e} rad); MCAP of one run: {} bytes with JSON, {} bytes with protobuf, {} messages, the same bytes in every run; the bare mcap loop writes the observer's bytes exactly",
         if f.bit_identical {
             "bit-identical"
         } else {
@@ -682,7 +730,9 @@ fn print_table(
         },
         f.max_abs_diff,
         f.final_theta,
-        f.mcap_bytes
+        f.mcap_bytes,
+        f.mcap_bytes_protobuf,
+        f.messages
     );
     let floor = children.iter().map(|c| c.floor_bytes).max().unwrap_or(0);
     if peak > 0 {

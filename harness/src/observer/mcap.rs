@@ -54,6 +54,18 @@ impl Encoding {
     pub fn parse(name: &str) -> Option<Encoding> {
         Encoding::ALL.into_iter().find(|e| e.as_str() == name)
     }
+
+    /// The chunk compression that goes with the encoding: zstd (level
+    /// [`MCAP_ZSTD_LEVEL`]) for JSON, whose digits compress to a fifth; none for
+    /// protobuf, whose eight-byte doubles barely compress (the default run's file is
+    /// about two thirds of the uncompressed size with zstd) while compressing would
+    /// cost more than the whole unlogged run.
+    pub fn compression(self) -> Option<mcap::Compression> {
+        match self {
+            Encoding::Json => Some(mcap::Compression::Zstd),
+            Encoding::Protobuf => None,
+        }
+    }
 }
 
 impl std::fmt::Display for Encoding {
@@ -144,14 +156,35 @@ pub fn instance_protobuf_schema<'a>(
     (format!("{PROTOBUF_PACKAGE}.{message}"), set.encode_to_vec())
 }
 
-/// Appends one value as protobuf field `number`.
-fn push_protobuf_value(buf: &mut Vec<u8>, number: u32, value: &Value) {
-    use prost::encoding;
+/// The protobuf key of field `number` for a value of `var_type` (the field number
+/// and the wire type, as a varint), rendered once per variable.
+fn protobuf_key(number: u32, var_type: VarType) -> Vec<u8> {
+    use prost::encoding::{WireType, encode_key};
+    let wire_type = match var_type {
+        VarType::Real => WireType::SixtyFourBit,
+        VarType::Integer | VarType::Enumeration | VarType::Boolean => WireType::Varint,
+        VarType::String => WireType::LengthDelimited,
+    };
+    let mut key = Vec::with_capacity(5);
+    encode_key(number, wire_type, &mut key);
+    key
+}
+
+/// Appends one value after its pre-rendered [`protobuf_key`], in protobuf's wire
+/// format (what `prost::encoding` writes for a `double`, `int32`, `bool` or
+/// `string` field).
+fn push_protobuf_value(buf: &mut Vec<u8>, key: &[u8], value: &Value) {
+    use prost::encoding::encode_varint;
+    buf.extend_from_slice(key);
     match value {
-        Value::Real(v) => encoding::double::encode(number, v, buf),
-        Value::Integer(v) => encoding::int32::encode(number, v, buf),
-        Value::Boolean(v) => encoding::bool::encode(number, v, buf),
-        Value::String(v) => encoding::string::encode(number, v, buf),
+        Value::Real(v) => buf.extend_from_slice(&v.to_le_bytes()),
+        // int32 is sign-extended to 64 bits on the wire.
+        Value::Integer(v) => encode_varint(i64::from(*v) as u64, buf),
+        Value::Boolean(v) => buf.push(u8::from(*v)),
+        Value::String(v) => {
+            encode_varint(v.len() as u64, buf);
+            buf.extend_from_slice(v.as_bytes());
+        }
     }
 }
 
@@ -255,15 +288,17 @@ pub fn instance_json_schema<'a>(
 }
 
 /// The zstd level of the chunks. Level 1 (zstd's `fast` strategy) compresses this
-/// log of 17-digit numbers both faster and smaller than the default level 3: for
-/// the default 10 s run, writing the 1002 messages takes about a quarter less time
-/// and the file is 75.6 kB instead of 80.1 kB (`cosim bench` measures the whole
-/// cost of logging).
-const ZSTD_LEVEL: u32 = 1;
+/// log of 17-digit numbers both faster and smaller than the default level 3
+/// (`cosim bench` measures the whole cost of logging).
+pub const MCAP_ZSTD_LEVEL: u32 = 1;
+
+/// The `library` field of the MCAP header.
+pub const MCAP_LIBRARY: &str = concat!("cosim ", env!("CARGO_PKG_VERSION"));
 
 struct Channel {
     id: u16,
-    /// `"name":` for each recorded variable, pre-rendered (JSON).
+    /// For each recorded variable, pre-rendered: `"name":` (JSON) or its field key
+    /// (protobuf).
     keys: Vec<Vec<u8>>,
 }
 
@@ -283,9 +318,10 @@ struct Channel {
 /// - a metadata record `cosim` with the resolved scenario (TOML), the GUIDs and the
 ///   harness version.
 ///
-/// The file is chunked and zstd-compressed (level 1, single-threaded, so the bytes
-/// do not depend on the machine's core count), and it holds no wall-clock time: the
-/// same scenario gives the same bytes.
+/// The file is chunked and, with JSON messages, zstd-compressed (level 1,
+/// single-threaded, so the bytes do not depend on the machine's core count; protobuf
+/// chunks are not compressed, see [`Encoding::compression`]), and it holds no
+/// wall-clock time: the same scenario gives the same bytes.
 ///
 /// Call [`finish`](Self::finish) (the master does, through [`Observer::finish`]) to
 /// write the summary section and see any error; dropping an unfinished writer
@@ -329,10 +365,10 @@ impl<W: Write + Seek> McapWriter<W> {
     /// [`new`](Self::new) with the instances' messages in `encoding`.
     pub fn with_encoding(out: W, name: &Path, encoding: Encoding) -> Result<Self> {
         let writer = mcap::WriteOptions::new()
-            .compression(Some(mcap::Compression::Zstd))
-            .compression_level(ZSTD_LEVEL)
+            .compression(encoding.compression())
+            .compression_level(MCAP_ZSTD_LEVEL)
             .compression_threads(0)
-            .library(concat!("cosim ", env!("CARGO_PKG_VERSION")))
+            .library(MCAP_LIBRARY)
             .create(out)
             .map_err(|source| Error::Mcap {
                 path: name.to_owned(),
@@ -449,12 +485,15 @@ impl<W: Write + Seek> Observer for McapWriter<W> {
                     )
                 });
             let id = result.map_err(|e| self.mcap_error(e))?;
-            let keys = instance
-                .recorded_variables()
-                .map(|v| {
-                    let mut key = serde_json::to_vec(&v.name).unwrap_or_default();
-                    key.push(b':');
-                    key
+            let keys = (1..)
+                .zip(instance.recorded_variables())
+                .map(|(number, v)| match encoding {
+                    Encoding::Json => {
+                        let mut key = serde_json::to_vec(&v.name).unwrap_or_default();
+                        key.push(b':');
+                        key
+                    }
+                    Encoding::Protobuf => protobuf_key(number, v.var_type),
                 })
                 .collect();
             channels.push(Channel { id, keys });
@@ -490,8 +529,8 @@ impl<W: Write + Seek> Observer for McapWriter<W> {
                     buffer.push(b'}');
                 }
                 Encoding::Protobuf => {
-                    for (number, value) in (1..).zip(values) {
-                        push_protobuf_value(&mut buffer, number, value);
+                    for (key, value) in channel.keys.iter().zip(values) {
+                        push_protobuf_value(&mut buffer, key, value);
                     }
                 }
             }
@@ -604,8 +643,16 @@ mod tests {
             Value::Boolean(true),
             Value::String("é".into()),
         ]) {
-            push_protobuf_value(&mut buf, number, &value);
+            let var_type = md.variables[number as usize - 1].var_type;
+            push_protobuf_value(&mut buf, &protobuf_key(number, var_type), &value);
         }
+        // prost's own encoders write the same bytes.
+        let mut by_prost = Vec::new();
+        prost::encoding::double::encode(1, &0.5, &mut by_prost);
+        prost::encoding::int32::encode(2, &-1, &mut by_prost);
+        prost::encoding::bool::encode(3, &true, &mut by_prost);
+        prost::encoding::string::encode(4, &"é".to_string(), &mut by_prost);
+        assert_eq!(buf, by_prost);
         let mut expected = vec![0x09];
         expected.extend_from_slice(&0.5f64.to_le_bytes());
         expected.extend_from_slice(&[

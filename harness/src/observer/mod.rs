@@ -18,8 +18,8 @@ use std::sync::Arc;
 
 pub use self::csv::CsvWriter;
 pub use self::mcap::{
-    Encoding, FOXGLOVE_LOG_SCHEMA, McapWriter, PROTOBUF_PACKAGE, instance_json_schema,
-    instance_protobuf_schema, protobuf_field_name,
+    Encoding, FOXGLOVE_LOG_SCHEMA, MCAP_LIBRARY, MCAP_ZSTD_LEVEL, McapWriter, PROTOBUF_PACKAGE,
+    instance_json_schema, instance_protobuf_schema, protobuf_field_name,
 };
 use crate::error::Result;
 use crate::import::{LogMessage, ModelDescription, ScalarVariable, Value};
@@ -213,14 +213,17 @@ pub trait Observer {
 /// Appends the JSON form of a value: numbers in the shortest text that reads back
 /// to the same `f64` (non-finite values never get here: the master refuses them).
 pub(crate) fn push_json_value(buf: &mut Vec<u8>, value: &Value) {
-    use std::io::Write as _;
-    // Writing to a Vec cannot fail.
-    let _ = match value {
-        Value::Real(v) => serde_json::to_writer(&mut *buf, v).map_err(drop),
-        Value::Integer(v) => write!(buf, "{v}").map_err(drop),
-        Value::Boolean(v) => write!(buf, "{v}").map_err(drop),
-        Value::String(v) => serde_json::to_writer(&mut *buf, v).map_err(drop),
-    };
+    match value {
+        // The shortest round-trip text, as serde_json writes it (with the same
+        // formatter, called directly: this is on the path of every logged value).
+        Value::Real(v) => buf.extend_from_slice(zmij::Buffer::new().format_finite(*v).as_bytes()),
+        Value::Integer(v) => buf.extend_from_slice(itoa::Buffer::new().format(*v).as_bytes()),
+        Value::Boolean(v) => buf.extend_from_slice(if *v { b"true" } else { b"false" }),
+        // Writing to a Vec cannot fail.
+        Value::String(v) => {
+            let _ = serde_json::to_writer(&mut *buf, v);
+        }
+    }
 }
 
 /// Records everything in memory, for tests.
