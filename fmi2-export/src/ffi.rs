@@ -227,6 +227,13 @@ pub unsafe fn instantiate<M: Fmi2Model>(
     let outcome = catch_unwind(AssertUnwindSafe(|| {
         // SAFETY: per the FMI contract, `functions` is NULL or valid for the call.
         let functions = unsafe { functions.as_ref() }.copied();
+        // Without callbacks, or without a logger, the importer has broken the
+        // contract and no error could ever be reported: refuse, as the FMI 2.0
+        // Reference FMUs do (`if (!functions || !functions->logger) return NULL`).
+        let Some(functions) = functions.filter(|f| f.logger.is_some()) else {
+            return std::ptr::null_mut();
+        };
+        let functions = Some(functions);
         // SAFETY: as above, for the strings.
         let name = unsafe { c_str(instance_name) };
         let sink_name = CString::new(name.unwrap_or("")).unwrap_or_default();

@@ -1034,6 +1034,46 @@ fn fmi2_instantiate_refuses_bad_arguments_with_a_message() {
     }
 }
 
+#[test]
+fn fmi2_instantiate_without_callbacks_or_logger_returns_null() {
+    for id in BOTH {
+        let fmu = Fmu::unpack(id);
+        let api = fmu.load();
+        let guid = c_string(&fmu.guid);
+        let resources = c_string(&fmu.resource_location);
+        let name = c_string("no callbacks");
+        let log = LogBook::new();
+        let mut no_logger = *log.callbacks();
+        no_logger.logger = None;
+        for (what, functions) in [
+            ("NULL functions", null::<fmi2CallbackFunctions>()),
+            ("functions without a logger", &no_logger as *const _),
+        ] {
+            // SAFETY: valid strings; `functions` is NULL or a valid struct on purpose.
+            let c = unsafe {
+                (api.fmi2Instantiate)(
+                    name.as_ptr(),
+                    FMI2_CO_SIMULATION,
+                    guid.as_ptr(),
+                    resources.as_ptr(),
+                    functions,
+                    FMI2_FALSE,
+                    FMI2_TRUE,
+                )
+            };
+            assert!(
+                c.is_null(),
+                "{id}: fmi2Instantiate with {what} returned an instance"
+            );
+        }
+        assert!(log.records().is_empty(), "{:?}", log.records());
+        // A logger is all it takes.
+        let instance = Instance::new(&api, &fmu, "with a logger");
+        instance.initialize(0.0);
+        assert_ok(&instance, "fmi2DoStep", instance.do_step(0.0, 0.02));
+    }
+}
+
 // -----------------------------------------------------------------------------------------
 // Discard and non-finite values
 // -----------------------------------------------------------------------------------------
