@@ -109,6 +109,59 @@ fn duplicate_members_are_refused() {
     assert!(e.to_string().contains("already extracted"), "{e}");
 }
 
+/// The bytes of `path` with every occurrence of `from` replaced by `to` (same
+/// length): a member name in its local header and in the central directory.
+fn rename_member_bytes(path: &Path, from: &str, to: &str) {
+    assert_eq!(from.len(), to.len());
+    let bytes = std::fs::read(path).unwrap();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    let mut renamed = 0;
+    while i < bytes.len() {
+        if bytes[i..].starts_with(from.as_bytes()) {
+            out.extend_from_slice(to.as_bytes());
+            i += from.len();
+            renamed += 1;
+        } else {
+            out.push(bytes[i]);
+            i += 1;
+        }
+    }
+    assert_eq!(
+        renamed, 2,
+        "the name in the local header and the central directory"
+    );
+    std::fs::write(path, out).unwrap();
+}
+
+#[test]
+fn a_second_model_description_member_is_refused_by_name() {
+    // The zip writer refuses a duplicate name, so the second member is written under
+    // a name of the same length and renamed in the bytes afterwards. Before, the
+    // zip index kept the last one and `cosim info` showed its author.
+    let dir = tempfile::tempdir().unwrap();
+    let path = copy_with(
+        dir.path(),
+        "two-descriptions.fmu",
+        |_, _| Member::Keep,
+        vec![Extra::File(
+            "modelDescription.xmX",
+            b"<fmiModelDescription fmiVersion=\"2.0\" author=\"someone else\"/>".to_vec(),
+        )],
+    );
+    rename_member_bytes(&path, "modelDescription.xmX", "modelDescription.xml");
+    let e = open_error(&path);
+    let text = e.to_string();
+    assert!(
+        text.contains("refusing member `modelDescription.xml`")
+            && text.contains("more than one member of this name"),
+        "{text}"
+    );
+    // Nothing was unpacked for it: the same error from unpack, before any write.
+    let e = unpack(&path, &Limits::default()).unwrap_err().to_string();
+    assert!(e.contains("more than one member"), "{e}");
+}
+
 #[test]
 fn size_and_count_limits() {
     let limits = Limits {

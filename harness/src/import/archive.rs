@@ -75,6 +75,23 @@ fn safe_relative_path(name: &str) -> std::result::Result<PathBuf, &'static str> 
     Ok(path)
 }
 
+/// The first member name that appears twice in the archive's local headers, read
+/// in file order: the zip index keeps one entry per name, so it cannot say which.
+/// Only called once the index has said there is one.
+fn duplicated_member(fmu: &Path) -> Option<String> {
+    let mut reader = io::BufReader::new(File::open(fmu).ok()?);
+    let mut seen = std::collections::HashSet::new();
+    while let Ok(Some(mut entry)) = zip::read::read_zipfile_from_stream(&mut reader) {
+        let name = String::from_utf8_lossy(entry.name_raw()).into_owned();
+        if !seen.insert(name.clone()) {
+            return Some(name);
+        }
+        // Past the member's data, to the next local header.
+        io::copy(&mut entry, &mut io::sink()).ok()?;
+    }
+    None
+}
+
 /// Extracts the archive at `fmu` into the existing directory `dest`, refusing anything
 /// unsafe. Returns the relative paths of the extracted files.
 pub(crate) fn extract(fmu: &Path, dest: &Path, limits: &Limits) -> Result<Vec<PathBuf>> {
@@ -92,6 +109,13 @@ pub(crate) fn extract(fmu: &Path, dest: &Path, limits: &Limits) -> Result<Vec<Pa
             fmu: fmu.to_owned(),
             source,
         })?;
+    if archive.has_duplicate_names() {
+        return Err(Error::UnsafeMember {
+            fmu: fmu.to_owned(),
+            member: duplicated_member(fmu).unwrap_or_else(|| "?".to_string()),
+            reason: "the archive holds more than one member of this name",
+        });
+    }
     if archive.len() > limits.max_members {
         return Err(Error::TooLarge {
             fmu: fmu.to_owned(),
