@@ -365,6 +365,10 @@ struct Parser<'a> {
     raw_derivatives: Vec<(usize, Option<Vec<usize>>, usize)>,
     simple_type_units: BTreeMap<String, String>,
     current_simple_type: Option<String>,
+    /// The last position a line number was asked for, and its line: elements come
+    /// in document order, so each newline is counted once and the whole parse stays
+    /// linear in the size of the document.
+    line_cursor: std::cell::Cell<(usize, usize)>,
 }
 
 impl<'a> Parser<'a> {
@@ -401,18 +405,27 @@ impl<'a> Parser<'a> {
             raw_derivatives: Vec::new(),
             simple_type_units: BTreeMap::new(),
             current_simple_type: None,
+            line_cursor: std::cell::Cell::new((0, 1)),
         }
     }
 
+    /// The line (from 1) of byte `pos`, counting on from the previous call's
+    /// position (from the start only when asked for an earlier one).
     fn line_at(&self, pos: u64) -> usize {
         let pos = usize::try_from(pos)
             .unwrap_or(usize::MAX)
             .min(self.xml.len());
-        self.xml.as_bytes()[..pos]
-            .iter()
-            .filter(|&&b| b == b'\n')
-            .count()
-            + 1
+        let (from, line) = match self.line_cursor.get() {
+            (from, line) if from <= pos => (from, line),
+            _ => (0, 1),
+        };
+        let line = line
+            + self.xml.as_bytes()[from..pos]
+                .iter()
+                .filter(|&&b| b == b'\n')
+                .count();
+        self.line_cursor.set((pos, line));
+        line
     }
 
     fn attrs(&self, element: &BytesStart<'_>, line: usize) -> Parsed<Attrs> {
