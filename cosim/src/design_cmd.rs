@@ -53,9 +53,9 @@ pub fn main(args: DesignArgs) -> Result<()> {
     }
     let report = design(&options)?;
     if args.json {
-        println!("{}", report.to_json());
+        outln!("{}", report.to_json());
     } else {
-        print!("{}", report.text());
+        out!("{}", report.text());
     }
     Ok(())
 }

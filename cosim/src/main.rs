@@ -17,17 +17,38 @@
 //! ```
 //!
 //! Exit status: 0 on success (also when an FMU ended the run, with `fmi2Discard` and
-//! `fmi2Terminated`), 1 on any error (one line on stderr), 2 for a usage error, 130
-//! when interrupted by Ctrl-C (the output files are complete).
+//! `fmi2Terminated`), 1 on any error (one line on stderr), 2 for a usage error, and
+//! `128 + signal` when `cosim run` was stopped by SIGINT (130), SIGTERM (143) or
+//! SIGHUP (129): the output files are finished and in place, the unpacked FMUs
+//! removed. A closed stdout is not an error: the summary is dropped and the exit
+//! status is the run's own.
+
+/// `print!` that ignores a closed stdout (`cosim run | head -0`): the run's outcome
+/// and its files do not depend on whether anyone reads the summary.
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout().lock(), $($arg)*);
+    }};
+}
+
+/// `println!` that ignores a closed stdout, as [`out!`].
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout().lock(), $($arg)*);
+    }};
+}
 
 mod design_cmd;
 mod sweep_cmd;
 
 use std::io::IsTerminal;
+use std::path::Path;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 use an_choi::{PendulumSummaryObserver, Result};
@@ -229,8 +250,57 @@ fn parse_time(option: &'static str, text: &str) -> harness::Result<f64> {
         })
 }
 
+/// How `cosim run` ended, for the exit status.
 struct RunOutcome {
-    interrupted_at: Option<u64>,
+    /// The signal that stopped the run, and the time of the last point written.
+    stopped_by: Option<(i32, Option<u64>)>,
+}
+
+/// The signals that stop `cosim run` cleanly: the next step is not taken, the
+/// files are finished, and the exit status is `128 + signal`.
+const STOP_SIGNALS: [i32; 3] = [
+    signal_hook::consts::SIGINT,
+    signal_hook::consts::SIGTERM,
+    signal_hook::consts::SIGHUP,
+];
+
+/// The name of a stop signal.
+fn signal_name(signal: i32) -> &'static str {
+    match signal {
+        signal_hook::consts::SIGINT => "SIGINT",
+        signal_hook::consts::SIGTERM => "SIGTERM",
+        signal_hook::consts::SIGHUP => "SIGHUP",
+        _ => "a signal",
+    }
+}
+
+/// Installs the handlers of [`STOP_SIGNALS`]: each sets `stop` and records itself
+/// in `caught`. From then on they no longer end the process.
+fn handle_stop_signals(stop: &Arc<AtomicBool>, caught: &Arc<AtomicUsize>) {
+    for signal in STOP_SIGNALS {
+        let installed =
+            signal_hook::flag::register_usize(signal, Arc::clone(caught), signal as usize)
+                .and_then(|_| signal_hook::flag::register(signal, Arc::clone(stop)));
+        if let Err(e) = installed {
+            eprintln!(
+                "warning: {} will not stop the run cleanly ({e})",
+                signal_name(signal)
+            );
+        }
+    }
+}
+
+/// Whether two output paths name the same file (before either exists).
+fn same_file(a: &Path, b: &Path) -> bool {
+    let resolve = |p: &Path| {
+        let absolute = std::path::absolute(p).unwrap_or_else(|_| p.to_owned());
+        let parent = absolute
+            .parent()
+            .and_then(|d| d.canonicalize().ok())
+            .unwrap_or_else(|| absolute.parent().map(Path::to_owned).unwrap_or_default());
+        parent.join(absolute.file_name().unwrap_or_default())
+    };
+    resolve(a) == resolve(b)
 }
 
 fn run(args: RunArgs) -> Result<RunOutcome> {
@@ -247,6 +317,25 @@ fn run(args: RunArgs) -> Result<RunOutcome> {
         resume,
     } = args;
     let encoding = Encoding::parse(&encoding).unwrap_or_default();
+    if let Some(csv) = &csv
+        && same_file(&out, csv)
+    {
+        return Err(Error::Argument {
+            option: "--csv",
+            value: csv.display().to_string(),
+            message: format!("is the same file as --out {}", out.display()),
+        }
+        .into());
+    }
+    // From here on SIGINT, SIGTERM and SIGHUP stop the run cleanly, also while the
+    // FMUs load: what was unpacked is removed on the way out.
+    let stop = Arc::new(AtomicBool::new(false));
+    let caught = Arc::new(AtomicUsize::new(0));
+    handle_stop_signals(&stop, &caught);
+    let stopped = || {
+        stop.load(Ordering::SeqCst)
+            .then(|| caught.load(Ordering::SeqCst) as i32)
+    };
     // With --resume, a scenario on the command line must match the saved one.
     let given = scenario.is_some() || !set.is_empty() || stop_time.is_some() || step.is_some();
     let mut scenario = match &scenario {
@@ -271,8 +360,24 @@ fn run(args: RunArgs) -> Result<RunOutcome> {
             }
             (resume.simulation, Some(resume.states))
         }
-        None => (Simulation::new(&scenario)?, None),
+        None => match Simulation::new(&scenario) {
+            Ok(simulation) => (simulation, None),
+            // A load cut short by a stop signal (an interrupted read, say) is the
+            // signal's outcome, not an error of the FMU.
+            Err(_) if stopped().is_some() => {
+                return Ok(RunOutcome {
+                    stopped_by: stopped().map(|signal| (signal, None)),
+                });
+            }
+            Err(e) => return Err(e.into()),
+        },
     };
+    if let Some(signal) = stopped() {
+        // Stopped while loading: nothing has run and nothing was written.
+        return Ok(RunOutcome {
+            stopped_by: Some((signal, None)),
+        });
+    }
     if let Some(text) = &at {
         let k = harness::state_file::point_at(&simulation.grid(), text)?;
         if let Some(saved) = &resume_states
@@ -290,14 +395,7 @@ fn run(args: RunArgs) -> Result<RunOutcome> {
         }
         simulation.save_states_at(k)?;
     }
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = Arc::clone(&stop);
-        if let Err(e) = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst)) {
-            eprintln!("warning: Ctrl-C will not stop the run cleanly ({e})");
-        }
-    }
-    simulation.set_stop_flag(stop);
+    simulation.set_stop_flag(Arc::clone(&stop));
 
     let mut mcap = McapWriter::create_with(&out, encoding)?;
     let mut csv_writer = csv.as_deref().map(CsvWriter::create).transpose()?;
@@ -346,9 +444,9 @@ fn run(args: RunArgs) -> Result<RunOutcome> {
     if let Some(s) = summary.summary()
         && s.points > 0
     {
-        println!("{s}");
+        outln!("{s}");
         if let Some(p) = pendulum.as_ref().and_then(PendulumSummaryObserver::summary) {
-            println!("{p}");
+            outln!("{p}");
         }
     }
     let end = result?;
@@ -356,19 +454,23 @@ fn run(args: RunArgs) -> Result<RunOutcome> {
     if let Some(c) = &csv {
         written.push(c.display().to_string());
     }
-    println!("wrote {} ({} points)", written.join(" and "), end.points);
+    outln!("wrote {} ({} points)", written.join(" and "), end.points);
     if let Some(note) = saved_note {
-        println!("{note}");
+        outln!("{note}");
     }
     Ok(RunOutcome {
-        interrupted_at: (end.reason == EndReason::Interrupted)
-            .then(|| end.last_time_ns.unwrap_or(0)),
+        stopped_by: (end.reason == EndReason::Interrupted).then(|| {
+            (
+                stopped().unwrap_or(signal_hook::consts::SIGINT),
+                end.last_time_ns,
+            )
+        }),
     })
 }
 
 fn info(fmu: PathBuf) -> Result<()> {
     let unpacked = unpack(&fmu, &Limits::default())?;
-    print!("{}", harness::info::info_text(&unpacked));
+    out!("{}", harness::info::info_text(&unpacked));
     Ok(())
 }
 
@@ -376,9 +478,9 @@ fn linearize(fmu: PathBuf, at: Vec<String>, json: bool) -> Result<()> {
     let linearization = harness::linearize::linearize(&fmu, &at)?;
     if json {
         let text = serde_json::to_string_pretty(&linearization.to_json()).unwrap_or_default();
-        println!("{text}");
+        outln!("{text}");
     } else {
-        print!("{}", linearization.text());
+        out!("{}", linearization.text());
     }
     Ok(())
 }
@@ -391,9 +493,9 @@ fn bench(runs: usize, warmup: usize, json: bool) -> Result<()> {
     };
     let report = an_choi::bench::run(&options)?;
     if json {
-        println!("{}", report.to_json());
+        outln!("{}", report.to_json());
     } else {
-        print!("{}", report.table());
+        out!("{}", report.table());
     }
     Ok(())
 }
@@ -446,8 +548,10 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    // What killed runs left in the temporary directory, once their process is gone.
+    harness::leftovers::remove_stale();
     let result = match cli.command {
-        Command::Run(args) => run(args).map(|o| o.interrupted_at),
+        Command::Run(args) => run(args).map(|o| o.stopped_by),
         Command::Linearize { fmu, at, json } => linearize(fmu, at, json).map(|()| None),
         Command::Info { fmu } => info(fmu).map(|()| None),
         Command::Design(args) => design_cmd::main(args).map(|()| None),
@@ -457,12 +561,19 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(None) => ExitCode::SUCCESS,
-        Ok(Some(t)) => {
-            eprintln!(
-                "interrupted: stopped after t = {} s; the output is complete up to there",
-                format_seconds(t)
-            );
-            ExitCode::from(130)
+        Ok(Some((signal, last))) => {
+            match last {
+                Some(t) => eprintln!(
+                    "interrupted by {}: stopped after t = {} s; the output is complete up to there",
+                    signal_name(signal),
+                    format_seconds(t)
+                ),
+                None => eprintln!(
+                    "interrupted by {} while loading the FMUs; nothing was run or written, and what was unpacked is removed",
+                    signal_name(signal)
+                ),
+            }
+            ExitCode::from(128 + signal as u8)
         }
         Err(e) => {
             eprintln!("error: {}", e.to_string().replace('\n', " "));

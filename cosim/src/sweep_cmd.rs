@@ -205,21 +205,25 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
         bar.0.finish_and_clear();
     }
 
-    println!("criterion: {criterion}");
+    outln!("criterion: {criterion}");
     if shard != Shard::WHOLE {
-        println!("shard {shard}");
+        outln!("shard {shard}");
     }
     match &file.results {
         Results::Boundaries(found) => {
             if let Mode::Boundary(s) = &file.spec.mode {
-                println!(
+                outln!(
                     "boundary along theta0 (theta_dot0 = 0): scan step {} rad over (0, pi/2], bisected to {} rad",
-                    s.scan_step, s.resolution
+                    s.scan_step,
+                    s.resolution
                 );
             }
-            println!(
+            outln!(
                 "{:<16} {:<9} {:>14} {:>14}  first failure",
-                "configuration", "law", "boundary [rad]", "fails at [rad]"
+                "configuration",
+                "law",
+                "boundary [rad]",
+                "fails at [rad]"
             );
             for b in found {
                 let mut note = b.failure.to_string();
@@ -230,15 +234,18 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
                         b.successes_above[0]
                     ));
                 }
-                println!(
+                outln!(
                     "{:<16} {:<9} {:>14.4} {:>14.4}  {note}",
-                    b.configuration, b.law, b.boundary, b.first_failure
+                    b.configuration,
+                    b.law,
+                    b.boundary,
+                    b.first_failure
                 );
             }
         }
         Results::Grid(cells) => {
             for map in file.maps() {
-                println!(
+                outln!(
                     "{:<16} {:<9} {:5.1} % of {} grid points succeed",
                     map.configuration,
                     map.law,
@@ -248,16 +255,16 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
             }
             if file.maps().is_empty() {
                 let ok = cells.iter().filter(|c| c.outcome.success()).count();
-                println!("{ok} of {} grid points succeed", cells.len());
+                outln!("{ok} of {} grid points succeed", cells.len());
             }
         }
     }
     if let Some(path) = &out {
         file.write(path)?;
-        println!("wrote {}", path.display());
+        outln!("wrote {}", path.display());
     }
     let runs = engine.runs();
-    println!(
+    outln!(
         "{runs} runs in {elapsed:.2} s on {} thread(s): {:.0} runs/s (loading the FMUs: {:.2} s more)",
         engine.threads(),
         runs as f64 / elapsed.max(1e-9),
@@ -275,6 +282,6 @@ pub fn merge(args: MergeArgs) -> Result<()> {
         .collect::<Result<Vec<_>>>()?;
     let whole = sweep::merge(&parts)?;
     whole.write(&args.out)?;
-    println!("merged {} part(s) into {}", parts.len(), args.out.display());
+    outln!("merged {} part(s) into {}", parts.len(), args.out.display());
     Ok(())
 }

@@ -15,7 +15,9 @@
 //! - [`info`]: the text of `cosim info`;
 //! - [`state_file`]: saving every FMU's state at a point and resuming from it
 //!   (`cosim run --save-state`, `--resume`);
-//! - [`linearize`]: `cosim linearize`, A, B, C, D from directional derivatives.
+//! - [`linearize`]: `cosim linearize`, A, B, C, D from directional derivatives;
+//! - [`leftovers`]: output files written atomically, and what a killed run left
+//!   behind, recognized by its process id.
 //!
 //! # Driving the master from code
 //!
@@ -62,6 +64,7 @@
 pub mod error;
 pub mod import;
 pub mod info;
+pub mod leftovers;
 pub mod linearize;
 pub mod master;
 pub mod observer;

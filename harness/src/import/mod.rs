@@ -149,7 +149,11 @@ pub struct UnpackedFmu {
 /// `modelDescription.xml`.
 pub fn unpack(path: &Path, limits: &Limits) -> Result<UnpackedFmu> {
     let directory = tempfile::Builder::new()
-        .prefix("cosim-fmu-")
+        .prefix(&format!(
+            "{}{}-",
+            crate::leftovers::UNPACK_PREFIX,
+            std::process::id()
+        ))
         .tempdir()
         .map_err(|e| Error::io(std::env::temp_dir(), e))?;
     archive::extract(path, directory.path(), limits)?;

@@ -4,33 +4,31 @@
 //! of seconds of `t_k`; Reals are written in the shortest text that reads back as the
 //! same `f64`, Booleans as `true`/`false`, Strings quoted as RFC 4180 says.
 
-use std::fs::File;
-use std::io::{BufWriter, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use super::{Observer, Point, RunEnd, RunSetup, push_json_value};
 use crate::error::{Error, Result};
 use crate::import::Value;
+use crate::leftovers::AtomicFile;
 use crate::time::format_seconds;
 
-/// Writes a run as CSV. [`Observer::finish`] flushes; for a file, the `BufWriter`'s
-/// own `Drop` is the backstop.
-pub struct CsvWriter<W: Write = BufWriter<File>> {
+/// Writes a run as CSV. [`Observer::finish`] flushes and, for a file made by
+/// [`create`](Self::create), renames it into place.
+pub struct CsvWriter<W: Write = AtomicFile> {
     path: PathBuf,
     out: W,
     line: Vec<u8>,
+    complete: fn(&mut W) -> Result<()>,
 }
 
-impl CsvWriter<BufWriter<File>> {
-    /// Creates (or truncates) `path`, creating its parent directory if needed.
+impl CsvWriter<AtomicFile> {
+    /// Writes `path` atomically ([`AtomicFile`]): the file appears, whole, when the
+    /// run finishes; its directory is created if needed.
     pub fn create(path: &Path) -> Result<Self> {
-        if let Some(parent) = path.parent()
-            && !parent.as_os_str().is_empty()
-        {
-            std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, e))?;
-        }
-        let file = File::create(path).map_err(|e| Error::io(path, e))?;
-        Ok(CsvWriter::new(BufWriter::new(file), path))
+        let mut writer = CsvWriter::new(AtomicFile::create(path)?, path);
+        writer.complete = AtomicFile::commit;
+        Ok(writer)
     }
 }
 
@@ -41,6 +39,7 @@ impl<W: Write> CsvWriter<W> {
             path: name.to_owned(),
             out,
             line: Vec::with_capacity(256),
+            complete: |_| Ok(()),
         }
     }
 
@@ -95,6 +94,7 @@ impl<W: Write> Observer for CsvWriter<W> {
     }
 
     fn finish(&mut self, _end: &RunEnd) -> Result<()> {
-        self.out.flush().map_err(|e| Error::io(&self.path, e))
+        self.out.flush().map_err(|e| Error::io(&self.path, e))?;
+        (self.complete)(&mut self.out)
     }
 }

@@ -14,8 +14,7 @@
 //! mapped ([`protobuf_field_name`]), and `json_name` keeps the original.
 
 use std::collections::BTreeMap;
-use std::fs::File;
-use std::io::{BufWriter, Seek, Write};
+use std::io::{Seek, Write};
 use std::path::{Path, PathBuf};
 
 use prost::Message as _;
@@ -26,6 +25,7 @@ use serde_json::{Map, Value as Json, json};
 use super::{LogEntry, Observer, Point, RunEnd, RunSetup, push_json_value};
 use crate::error::{Error, Result};
 use crate::import::{ModelDescription, ScalarVariable, Status, Value, VarType};
+use crate::leftovers::AtomicFile;
 
 /// How the instances' messages are encoded (`cosim run --encoding`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -326,8 +326,10 @@ struct Channel {
 /// Call [`finish`](Self::finish) (the master does, through [`Observer::finish`]) to
 /// write the summary section and see any error; dropping an unfinished writer
 /// finishes it as a backstop and ignores errors.
-pub struct McapWriter<W: Write + Seek = BufWriter<File>> {
+pub struct McapWriter<W: Write + Seek = AtomicFile> {
     path: PathBuf,
+    /// What finishing does to the finished writer: renames a file into place.
+    complete: fn(&mut W) -> Result<()>,
     writer: Option<mcap::Writer<W>>,
     finished: Option<W>,
     channels: Vec<Channel>,
@@ -337,22 +339,19 @@ pub struct McapWriter<W: Write + Seek = BufWriter<File>> {
     encoding: Encoding,
 }
 
-impl McapWriter<BufWriter<File>> {
-    /// Creates (or truncates) `path`, creating its parent directory if needed; JSON
-    /// messages.
+impl McapWriter<AtomicFile> {
+    /// Writes `path` atomically ([`AtomicFile`]): the file appears, whole, when the
+    /// writer is finished (also after a failed run, with the points up to the
+    /// failure); its directory is created if needed. JSON messages.
     pub fn create(path: &Path) -> Result<Self> {
         McapWriter::create_with(path, Encoding::Json)
     }
 
     /// [`create`](Self::create) with the instances' messages in `encoding`.
     pub fn create_with(path: &Path, encoding: Encoding) -> Result<Self> {
-        if let Some(parent) = path.parent()
-            && !parent.as_os_str().is_empty()
-        {
-            std::fs::create_dir_all(parent).map_err(|e| Error::io(parent, e))?;
-        }
-        let file = File::create(path).map_err(|e| Error::io(path, e))?;
-        McapWriter::with_encoding(BufWriter::new(file), path, encoding)
+        let mut writer = McapWriter::with_encoding(AtomicFile::create(path)?, path, encoding)?;
+        writer.complete = AtomicFile::commit;
+        Ok(writer)
     }
 }
 
@@ -376,6 +375,7 @@ impl<W: Write + Seek> McapWriter<W> {
             })?;
         Ok(McapWriter {
             path: name.to_owned(),
+            complete: |_| Ok(()),
             writer: Some(writer),
             finished: None,
             channels: Vec::new(),
@@ -409,8 +409,9 @@ impl<W: Write + Seek> McapWriter<W> {
         writer.finish().map_err(|e| self.mcap_error(e))?;
         let mut out = writer.into_inner();
         out.flush().map_err(|e| Error::io(&self.path, e))?;
+        let completed = (self.complete)(&mut out);
         self.finished = Some(out);
-        Ok(())
+        completed
     }
 
     /// Finishes and returns the underlying writer (a `Cursor<Vec<u8>>`, say).

@@ -1,0 +1,224 @@
+//! Output that survives signals, races and a closed stdout: `cosim run` stopped by
+//! SIGTERM or SIGHUP (or while loading), killed by SIGKILL, piped into `head -0`,
+//! run twice at once on the same `--out`, or given the same file twice.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use common::*;
+
+/// `cosim run ARGS` as a child, its output captured.
+fn spawn(args: &[&str]) -> Child {
+    plant();
+    controller();
+    Command::new(env!("CARGO_BIN_EXE_cosim"))
+        .args(args)
+        .current_dir(workspace_root())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("cosim starts")
+}
+
+fn send(child: &Child, signal: &str) {
+    let status = Command::new("kill")
+        .args([&format!("-{signal}"), &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+}
+
+/// Waits (at most a minute) until `ready` holds.
+fn wait_for(what: &str, mut ready: impl FnMut() -> bool) {
+    let started = Instant::now();
+    while !ready() {
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "timed out waiting for {what}"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// The entries of `dir` whose names start with `prefix`.
+fn entries(dir: &Path, prefix: &str) -> Vec<PathBuf> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().starts_with(prefix))
+        .map(|e| e.path())
+        .collect()
+}
+
+fn unpacked_by(pid: u32) -> Vec<PathBuf> {
+    entries(&std::env::temp_dir(), &format!("cosim-fmu-{pid}-"))
+}
+
+/// A long run, stopped by `signal` once it has started writing: the exit status is
+/// 128 + the signal, the MCAP is finished (indexed, with its summary) and in place,
+/// and nothing unpacked is left.
+fn stopped_by(signal: &str, code: i32) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("long.mcap");
+    let child = spawn(&["run", "--stop-time", "100000", "--out", arg(&out)]);
+    let pid = child.id();
+    wait_for("the partial MCAP file", || {
+        !entries(dir.path(), ".long.mcap.").is_empty()
+    });
+    send(&child, signal);
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(code), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(&format!("interrupted by SIG{signal}: stopped after t = ")),
+        "{}",
+        stderr(&o)
+    );
+    let mcap = read_mcap(&out);
+    let points = mcap.topics["/plant"].len();
+    assert!(points > 0, "no points");
+    assert!(
+        stdout(&o).contains(&format!("points:        {points} ")),
+        "{}",
+        stdout(&o)
+    );
+    assert!(
+        entries(dir.path(), ".long.mcap.").is_empty(),
+        "partial file left"
+    );
+    assert!(unpacked_by(pid).is_empty(), "{:?}", unpacked_by(pid));
+}
+
+#[test]
+fn sigterm_finishes_the_file_and_exits_143() {
+    stopped_by("TERM", 143);
+}
+
+#[test]
+fn sighup_finishes_the_file_and_exits_129() {
+    stopped_by("HUP", 129);
+}
+
+#[test]
+fn a_signal_while_loading_removes_what_was_unpacked() {
+    // The second FMU is a FIFO: opening it blocks until the test writes to it, so
+    // the signal arrives while the first FMU is unpacked and the second loads.
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("blocking.fmu");
+    assert!(
+        Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let scenario = dir.path().join("s.toml");
+    std::fs::write(
+        &scenario,
+        format!(
+            "step = 0.02\nstop_time = 1\n[fmus.a]\npath = {:?}\n[fmus.b]\npath = {:?}\n",
+            arg(&controller()),
+            arg(&fifo)
+        ),
+    )
+    .unwrap();
+    let out = dir.path().join("never.mcap");
+    let child = spawn(&["run", arg(&scenario), "--out", arg(&out)]);
+    let pid = child.id();
+    wait_for("the first FMU unpacked", || !unpacked_by(pid).is_empty());
+    send(&child, "TERM");
+    // Release the blocked open: the writer closes at once, so the read ends.
+    drop(std::fs::OpenOptions::new().write(true).open(&fifo).unwrap());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(143), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("interrupted by SIGTERM while loading the FMUs"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(unpacked_by(pid).is_empty(), "{:?}", unpacked_by(pid));
+    assert!(!out.exists());
+}
+
+#[test]
+fn after_sigkill_the_named_output_keeps_its_content_and_the_next_run_clears_the_rest() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("kept.mcap");
+    std::fs::write(&out, b"the previous result").unwrap();
+    let mut child = spawn(&["run", "--stop-time", "100000", "--out", arg(&out)]);
+    let pid = child.id();
+    wait_for("the partial MCAP file", || {
+        !entries(dir.path(), ".kept.mcap.").is_empty()
+    });
+    send(&child, "KILL");
+    child.wait().unwrap();
+    assert_eq!(std::fs::read(&out).unwrap(), b"the previous result");
+    let partial = entries(dir.path(), ".kept.mcap.");
+    assert_eq!(partial.len(), 1);
+    assert!(
+        partial[0]
+            .to_string_lossy()
+            .ends_with(&format!(".{pid}.cosim-partial")),
+        "{partial:?}"
+    );
+    assert_eq!(unpacked_by(pid).len(), 2, "the killed run's FMUs are left");
+    // A later run (here a short one writing beside it) removes what the dead one left.
+    let o = cosim(&["run", "--stop-time", "0.1", "--out", arg(&out)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(entries(dir.path(), ".kept.mcap.").is_empty());
+    assert!(unpacked_by(pid).is_empty(), "{:?}", unpacked_by(pid));
+    assert_eq!(read_mcap(&out).topics["/plant"].len(), 6);
+}
+
+#[test]
+fn a_closed_stdout_ends_quietly_with_the_runs_own_exit_status() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("piped.mcap");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_cosim"))
+        .args(["run", "--stop-time", "2", "--out", arg(&out)])
+        .current_dir(workspace_root())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // `| head -0`: the reading end is closed before anything is printed.
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stderr(&o).is_empty(), "{}", stderr(&o));
+    assert_eq!(read_mcap(&out).topics["/plant"].len(), 101);
+}
+
+#[test]
+fn concurrent_runs_on_one_output_leave_one_whole_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("shared.mcap");
+    let children: Vec<Child> = ["0.5", "1.0", "0.7"]
+        .iter()
+        .map(|theta0| {
+            let set = format!("plant.theta0={theta0}");
+            spawn(&["run", "--set", &set, "--out", arg(&out)])
+        })
+        .collect();
+    for child in children {
+        let o = child.wait_with_output().unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    // Whichever finished last, its file is whole: indexed, summary and all points.
+    let mcap = read_mcap(&out);
+    assert_eq!(mcap.topics["/plant"].len(), 501);
+    assert!(entries(dir.path(), ".shared.mcap.").is_empty());
+}
+
+#[test]
+fn out_and_csv_naming_one_file_are_refused_before_anything_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.mcap");
+    let same = dir.path().join(".").join("x.mcap");
+    let o = cosim(&["run", "--out", arg(&out), "--csv", arg(&same)]);
+    let err = one_line_error(&o);
+    assert!(err.contains("is the same file as --out"), "{err}");
+    assert!(!out.exists());
+}
