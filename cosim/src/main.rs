@@ -338,9 +338,12 @@ fn run(args: RunArgs) -> Result<RunOutcome> {
     };
     // With --resume, a scenario on the command line must match the saved one.
     let given = scenario.is_some() || !set.is_empty() || stop_time.is_some() || step.is_some();
-    let mut scenario = match &scenario {
-        Some(path) => Scenario::from_file(path)?,
-        None => an_choi::scenario::builtin(),
+    let mut scenario = match (&scenario, &resume) {
+        (Some(path), _) => Scenario::from_file(path)?,
+        // --set, --stop-time or --step with --resume apply to the saved scenario,
+        // whose FMUs are wherever the saved run found them.
+        (None, Some(file)) => harness::state_file::StateFile::read(file)?.scenario(file)?,
+        (None, None) => an_choi::scenario::builtin(),
     };
     for arg in &set {
         scenario.overrides.push(Override::parse(arg)?);

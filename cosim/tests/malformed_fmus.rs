@@ -336,3 +336,35 @@ fn wrong_fmi_version() {
         "{e}"
     );
 }
+
+#[test]
+fn a_directory_given_as_the_fmu_is_named_as_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let e = open_error(dir.path()).to_string();
+    assert!(e.contains("is a directory, not an .fmu file"), "{e}");
+    assert!(!e.contains("os error 22"), "{e}");
+}
+
+#[test]
+fn a_binary_that_is_not_a_library_gives_the_loaders_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = copy_with(
+        dir.path(),
+        "text.fmu",
+        |name, _| {
+            if name.ends_with(".so") {
+                Member::Replace(b"this is not a shared library\n".to_vec())
+            } else {
+                Member::Keep
+            }
+        },
+        Vec::new(),
+    );
+    let e = open_error(&path).to_string();
+    // dlerror()'s own text follows libloading's "dlopen failed".
+    assert!(e.contains("dlopen failed: "), "{e}");
+    assert!(
+        e.contains("invalid ELF header") || e.contains("file too short"),
+        "{e}"
+    );
+}

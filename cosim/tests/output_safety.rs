@@ -222,3 +222,16 @@ fn out_and_csv_naming_one_file_are_refused_before_anything_runs() {
     assert!(err.contains("is the same file as --out"), "{err}");
     assert!(!out.exists());
 }
+
+#[test]
+fn an_output_under_a_regular_file_names_that_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("not-a-dir");
+    std::fs::write(&file, "x").unwrap();
+    let out = file.join("sub").join("run.mcap");
+    let err = one_line_error(&cosim(&["run", "--out", arg(&out)]));
+    assert!(
+        err.contains(&format!("{} exists and is not a directory", file.display())),
+        "{err}"
+    );
+}

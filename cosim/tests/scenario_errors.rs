@@ -320,3 +320,42 @@ fn unknown_scenario_keys_get_a_suggestion() {
     .to_string();
     assert_contains(&e, &["unknown field `paht`", "did you mean `path`?"]);
 }
+
+#[test]
+fn an_integer_out_of_range_names_the_range() {
+    let s = scenario(
+        r#"
+step = 0.02
+stop_time = 1.0
+[fmus.controller]
+path = "target/fmu/NonlinearController.fmu"
+start = { delay_samples = 10000000000, theta = 0.0, z = 0.0 }
+"#,
+    );
+    let e = scenario_error(&s);
+    assert_contains(
+        &e,
+        &[
+            "`controller.delay_samples` is an Integer, a 32-bit integer (-2147483648 to 2147483647)",
+            "10000000000 is out of that range",
+        ],
+    );
+}
+
+#[test]
+fn a_duplicated_table_names_the_key() {
+    let text =
+        "step = 0.02\nstop_time = 1\n[fmus.a]\npath = \"a.fmu\"\n[fmus.a]\npath = \"b.fmu\"\n";
+    let e = Scenario::from_toml_str(
+        text,
+        std::path::Path::new("."),
+        std::path::Path::new("d.toml"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("duplicate key `fmus.a`") || e.contains("duplicate key `a`"),
+        "{e}"
+    );
+    assert!(e.contains("line 5"), "{e}");
+}

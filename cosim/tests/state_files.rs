@@ -206,6 +206,16 @@ fn a_scenario_given_with_resume_must_match() {
         let err = one_line_error(&cosim(&args));
         assert!(err.contains(expected), "{err}");
         assert!(err.contains("s.json"), "names the file: {err}");
+        // The same from a directory without target/fmu: --set applies to the saved
+        // scenario, whose FMUs are found where it saved them, so the error is the
+        // mismatch and not a missing file.
+        let o = Command::new(env!("CARGO_BIN_EXE_cosim"))
+            .args(&args)
+            .current_dir(dir.path())
+            .output()
+            .unwrap();
+        let err = one_line_error(&o);
+        assert!(err.contains(expected), "{err}");
     }
 }
 

@@ -103,7 +103,7 @@ pub enum Error {
     },
 
     /// The shared library could not be loaded.
-    #[error("{}: cannot load `{member}`: {source}", fmu.display())]
+    #[error("{}: cannot load `{member}`: {}", fmu.display(), with_causes(source))]
     LoadLibrary {
         /// The `.fmu` file.
         fmu: PathBuf,
@@ -192,7 +192,7 @@ pub enum Error {
     },
 
     /// The MCAP writer failed.
-    #[error("{}: MCAP: {source}", path.display())]
+    #[error("{}: MCAP: {}", path.display(), with_causes(source))]
     Mcap {
         /// The MCAP file.
         path: PathBuf,
@@ -235,6 +235,23 @@ pub enum Error {
 
 /// The crate's result type.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// An error and its causes, `outer: inner: ...`: libloading's "dlopen failed" carries
+/// `dlerror()`'s text as its cause, the MCAP writer's "I/O error" the `io::Error`
+/// (ENOSPC, say).
+fn with_causes(error: &dyn std::error::Error) -> String {
+    let mut text = error.to_string();
+    let mut cause = error.source();
+    while let Some(c) = cause {
+        let more = c.to_string();
+        if !text.contains(&more) {
+            text.push_str(": ");
+            text.push_str(&more);
+        }
+        cause = c.source();
+    }
+    text
+}
 
 /// Renders `" at t = 1.24 s"` for a communication point, or nothing.
 fn at_time(time_ns: Option<u64>) -> String {

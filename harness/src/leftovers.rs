@@ -106,6 +106,16 @@ impl AtomicFile {
     /// clearing dead runs' partial files there first).
     pub fn create(target: &Path) -> Result<AtomicFile> {
         let dir = directory_of(target);
+        // A file where a directory is needed: name it, rather than "File exists".
+        if let Some(file) = dir.ancestors().find(|a| a.exists()).filter(|a| !a.is_dir()) {
+            return Err(Error::io(
+                target,
+                std::io::Error::new(
+                    std::io::ErrorKind::NotADirectory,
+                    format!("{} exists and is not a directory", file.display()),
+                ),
+            ));
+        }
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
         if target.is_dir() {
             return Err(Error::io(

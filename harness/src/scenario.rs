@@ -270,9 +270,16 @@ impl Scenario {
                     format!("line {line}, column {column}: ")
                 })
                 .unwrap_or_default();
+            let mut message = improve_serde_message(e.message());
+            // toml says "duplicate key" and points at it: name it.
+            if message.starts_with("duplicate key")
+                && let Some(key) = e.span().and_then(|span| text.get(span))
+            {
+                message = format!("{message} `{}`", key.trim().trim_matches(['[', ']']).trim());
+            }
             Error::ScenarioSyntax {
                 path: source.to_owned(),
-                message: format!("{position}{}", improve_serde_message(e.message())),
+                message: format!("{position}{message}"),
             }
         })?;
         scenario.base_dir = base_dir.to_owned();
@@ -386,14 +393,25 @@ impl Scenario {
                 let item = format!("fmus.{name}.start.{variable}");
                 let (index, var) = find_settable(models[i], name, variable, &item)?;
                 let value = typed_toml_value(value, var.var_type).ok_or_else(|| {
-                    Error::scenario(
-                        &item,
-                        format!(
+                    let message = match (var.var_type, value) {
+                        (VarType::Integer | VarType::Enumeration, toml::Value::Integer(i)) => {
+                            format!(
+                                "`{name}.{variable}` is {}, a 32-bit integer ({} to {}), and {i} is out of that range",
+                                a_type(var.var_type),
+                                i32::MIN,
+                                i32::MAX
+                            )
+                        }
+                        (VarType::Real, toml::Value::Integer(i)) => format!(
+                            "`{name}.{variable}` is a Real and the integer {i} has no exact Real value; write it as a float"
+                        ),
+                        _ => format!(
                             "type mismatch: `{name}.{variable}` is {} but the value is {}",
                             a_type(var.var_type),
                             describe_toml(value)
                         ),
-                    )
+                    };
+                    Error::scenario(&item, message)
                 })?;
                 starts[i].insert(index, value);
             }

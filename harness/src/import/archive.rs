@@ -96,7 +96,15 @@ fn duplicated_member(fmu: &Path) -> Option<String> {
 /// unsafe. Returns the relative paths of the extracted files.
 pub(crate) fn extract(fmu: &Path, dest: &Path, limits: &Limits) -> Result<Vec<PathBuf>> {
     let file = File::open(fmu).map_err(|e| Error::io(fmu, e))?;
-    let archive_len = file.metadata().map_err(|e| Error::io(fmu, e))?.len();
+    let metadata = file.metadata().map_err(|e| Error::io(fmu, e))?;
+    if metadata.is_dir() {
+        return Err(Error::Unsupported {
+            fmu: fmu.to_owned(),
+            reason: "is a directory, not an .fmu file (a zip archive); an unpacked FMU must be zipped again"
+                .to_string(),
+        });
+    }
+    let archive_len = metadata.len();
     if archive_len > limits.max_archive_bytes {
         return Err(Error::TooLarge {
             fmu: fmu.to_owned(),

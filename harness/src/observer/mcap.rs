@@ -582,6 +582,19 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_full_disk_is_named_in_the_error() {
+        // /dev/full refuses every write with ENOSPC.
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap();
+        let mut writer =
+            McapWriter::new(std::io::BufWriter::new(full), Path::new("/dev/full")).unwrap();
+        let e = writer.finish().unwrap_err().to_string();
+        assert!(e.contains("No space left on device"), "{e}");
+    }
+
+    #[test]
     fn protobuf_names_follow_one_rule_and_never_collide() {
         let mut taken = std::collections::HashSet::new();
         let names: Vec<String> = [
