@@ -447,6 +447,13 @@ fn run(args: RunArgs) -> Result<RunOutcome> {
     if let Some(s) = summary.summary()
         && s.points > 0
     {
+        if let Some(saved) = &resume_states {
+            outln!(
+                "resumed at t = {} s (point {}): the summary covers the resumed part only",
+                format_seconds(saved.time_ns),
+                saved.point
+            );
+        }
         outln!("{s}");
         if let Some(p) = pendulum.as_ref().and_then(PendulumSummaryObserver::summary) {
             outln!("{p}");
@@ -532,8 +539,15 @@ fn main() -> ExitCode {
                     return ExitCode::SUCCESS;
                 }
                 ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+                    use clap::CommandFactory as _;
+                    let names: Vec<String> = Cli::command()
+                        .get_subcommands()
+                        .filter(|c| c.get_name() != "help")
+                        .map(|c| format!("`cosim {}`", c.get_name()))
+                        .collect();
                     eprintln!(
-                        "error: a command is required: `cosim run` or `cosim info` (see `cosim --help`)"
+                        "error: a command is required: {} (see `cosim --help`)",
+                        names.join(", ")
                     );
                     return ExitCode::from(2);
                 }

@@ -273,11 +273,24 @@ fn ctrl_c_stops_the_run_and_finishes_the_file() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    // Wait until the run is under way (the file exists), then interrupt it.
+    // Wait until the run is under way (its partial file exists: the named file
+    // appears only when finished), then interrupt it.
     let started = Instant::now();
-    while !out.exists() && started.elapsed() < Duration::from_secs(30) {
+    let partial_exists = || {
+        std::fs::read_dir(dir.path()).unwrap().flatten().any(|e| {
+            e.file_name()
+                .to_string_lossy()
+                .starts_with(".interrupted.mcap.")
+        })
+    };
+    while !partial_exists() {
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "the run did not start"
+        );
         std::thread::sleep(Duration::from_millis(20));
     }
+    assert!(!out.exists(), "the named file appears only when finished");
     std::thread::sleep(Duration::from_millis(200));
     let status = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
@@ -292,4 +305,22 @@ fn ctrl_c_stops_the_run_and_finishes_the_file() {
     assert!(n > 1 && n < 5_000_001, "{n} points");
     let last = mcap.topics["/plant"].last().unwrap();
     assert_eq!(last.log_time, (n as u64 - 1) * 20_000_000);
+}
+
+#[test]
+fn cosim_without_arguments_lists_every_subcommand() {
+    let o = cosim_without_fmus(&[]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = stderr(&o);
+    for command in [
+        "run",
+        "linearize",
+        "design",
+        "sweep",
+        "merge",
+        "info",
+        "bench",
+    ] {
+        assert!(err.contains(&format!("`cosim {command}`")), "{err}");
+    }
 }

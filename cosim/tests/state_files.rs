@@ -156,7 +156,16 @@ fn cli_save_and_resume_give_the_same_mcap_values() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(String::from_utf8_lossy(&o.stdout).contains("(251 points)"));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("(251 points)"), "{text}");
+    assert!(
+        text.contains("resumed at t = 5 s (point 250): the summary covers the resumed part only"),
+        "{text}"
+    );
+    assert!(
+        text.contains("points:        251 (t = 5 s to 10 s)"),
+        "{text}"
+    );
 
     let (full, resumed) = (read_mcap(&full), read_mcap(&resumed));
     for topic in ["/plant", "/controller"] {
