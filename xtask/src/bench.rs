@@ -15,6 +15,9 @@
 //! 4. `cosim run` of the default scenario as a child process, several times: its wall
 //!    time and its peak resident set size, from the `rusage` that `wait4` returns for
 //!    that child alone.
+//! 5. The region-of-attraction grid, `cosim sweep --grid` with 1 and with 2 threads.
+//! 6. The scale benchmark: `cosim info` against FMPy's `read_model_description` on
+//!    modelDescriptions of 10 000 to 400 000 variables (see [`scale`]).
 //!
 //! Linux starts a child's `ru_maxrss` at its parent's resident size when the child
 //! calls `exec` (a process that forks from a 13 MB parent reports at least 13 MB),
@@ -32,7 +35,7 @@ use std::time::{Duration, Instant};
 use an_choi::bench::{Timing, format_duration, format_percent, median, verdict};
 use serde_json::Value;
 
-use super::{Result, build_cosim, package_fmus, python_venv, workspace_root};
+use super::{Result, build_cosim, package_fmus, python_venv, scale, workspace_root};
 
 // The study's targets; the rest, as in the README.
 use an_choi::bench::targets::{FMI_OVER_DIRECT, OBSERVER_OVER_BARE_MCAP, PROTOBUF_OVER_FMI};
@@ -68,6 +71,8 @@ pub struct Options {
     pub cosim_runs: usize,
     /// Rounds of the grid sweep, each once with 1 thread and once with 2 (0: skip).
     pub grid_rounds: usize,
+    /// Timed runs of each reader per size in the scale benchmark (0: skip).
+    pub scale_rounds: usize,
 }
 
 /// One `cosim run` child: wall time and peak resident set size, and the peak of
@@ -133,6 +138,15 @@ pub fn bench(options: &Options) -> Result {
     // Last, so that a failing sweep cannot take the figures above with it.
     if let Some(grid) = grid_sweeps(&cosim, &root, options.grid_rounds)? {
         print_grid(&grid, load_average());
+    }
+    if let Some(scale) = scale::scale_benchmark(
+        &cosim,
+        &python,
+        &root,
+        &root.join("target").join("fmu"),
+        options.scale_rounds,
+    )? {
+        scale::print_scale(&scale, load_average());
     }
     Ok(())
 }

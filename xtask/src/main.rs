@@ -10,14 +10,15 @@
 //!   `report/REPORT.md` and `report/figures/` through them (`report ARGS`; `--check`
 //!   only compares).
 //! - `cargo xtask bench`: build release, package the FMUs, run `cosim bench`, the FMPy
-//!   loop and `cosim run` (peak memory), and print every ratio in one table (see
-//!   [`bench`](mod@bench)).
+//!   loop and `cosim run` (peak memory), the grid sweep and the modelDescription
+//!   scale benchmark, and print every ratio in tables (see [`bench`](mod@bench)).
 //! - `cargo xtask crosscheck`: package the FMUs, then write the FMI cross-check files
 //!   of each (FMU, inputs, reference result, options, ReadMe) under
 //!   `target/cross-check/` (see [`crosscheck`]).
 
 mod bench;
 mod crosscheck;
+mod scale;
 
 use clap::{Parser, Subcommand};
 use std::io::{BufRead, BufReader, Write};
@@ -71,6 +72,11 @@ enum Task {
         /// threads (0 skips it).
         #[arg(long, default_value_t = 3)]
         grid_rounds: usize,
+        /// Timed runs of each reader per size of the modelDescription scale benchmark
+        /// (`cosim info` vs FMPy's `read_model_description`, 10 000 to 400 000
+        /// variables; 0 skips it).
+        #[arg(long, default_value_t = 3)]
+        scale_rounds: usize,
         /// Helper mode, used by the benchmark itself: run COMMAND as a child and print
         /// its peak memory as JSON.
         #[arg(last = true, hide = true, value_name = "COMMAND")]
@@ -120,6 +126,7 @@ fn main() -> ExitCode {
             fmpy_runs,
             cosim_runs,
             grid_rounds,
+            scale_rounds,
             ..
         } => bench::bench(&bench::Options {
             rounds,
@@ -127,6 +134,7 @@ fn main() -> ExitCode {
             fmpy_runs,
             cosim_runs,
             grid_rounds,
+            scale_rounds,
         }),
         Task::Crosscheck => {
             package_fmus().and_then(|paths| crosscheck::write_all(&workspace_root(), &paths))
