@@ -355,7 +355,6 @@ fn run_cosim(args: &[String]) -> Result {
     cmd.args([
         "run",
         "--release",
-        "--quiet",
         "--package",
         "cosim",
         "--bin",
@@ -369,7 +368,7 @@ fn run_cosim(args: &[String]) -> Result {
 
 fn run_report(args: &[String]) -> Result {
     let mut cmd = cargo();
-    cmd.args(["run", "--release", "--quiet", "--package", "report", "--"]);
+    cmd.args(["run", "--release", "--package", "report", "--"]);
     cmd.args(args);
     run(&mut cmd, "report")
 }
