@@ -53,14 +53,15 @@ fn run_a_scenario_file_with_paths_relative_to_it() {
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
-#[test]
-fn the_summary_falls_back_to_an_input_named_u() {
+/// `cosim run` on the plant alone for 0.1 s (`study` line: `study = "an-choi"` or
+/// nothing); returns its standard output.
+fn run_plant_alone(study: &str) -> String {
     let dir = tempfile::tempdir().unwrap();
     let scenario = dir.path().join("plant-only.toml");
     std::fs::write(
         &scenario,
         format!(
-            "step = 0.02\nstop_time = 0.1\nstudy = \"an-choi\"\n[fmus.cart]\npath = {:?}\nstart = {{ theta0 = 0.1 }}\n",
+            "step = 0.02\nstop_time = 0.1\n{study}\n[fmus.cart]\npath = {:?}\nstart = {{ theta0 = 0.1 }}\n",
             plant().to_str().unwrap()
         ),
     )
@@ -72,31 +73,19 @@ fn the_summary_falls_back_to_an_input_named_u() {
         arg(&dir.path().join("r.mcap")),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let text = stdout(&o);
+    stdout(&o)
+}
+
+#[test]
+fn the_summary_falls_back_to_an_input_named_u() {
+    let text = run_plant_alone("study = \"an-choi\"");
     assert!(text.contains("fell:          no"), "{text}");
     assert!(text.contains("max |u|:       0.0000 V (cart.u)"), "{text}");
 }
 
 #[test]
 fn a_scenario_of_no_study_gets_the_general_summary_only() {
-    let dir = tempfile::tempdir().unwrap();
-    let scenario = dir.path().join("plant-only.toml");
-    std::fs::write(
-        &scenario,
-        format!(
-            "step = 0.02\nstop_time = 0.1\n[fmus.cart]\npath = {:?}\nstart = {{ theta0 = 0.1 }}\n",
-            plant().to_str().unwrap()
-        ),
-    )
-    .unwrap();
-    let o = cosim(&[
-        "run",
-        arg(&scenario),
-        "--out",
-        arg(&dir.path().join("r.mcap")),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let text = stdout(&o);
+    let text = run_plant_alone("");
     assert!(
         text.contains("points:        6 (t = 0 s to 0.1 s)"),
         "{text}"
