@@ -54,6 +54,8 @@ use pendulum_model::control::{ControllerConfig, Law, SampledController};
 use pendulum_model::plant::{CartPendulum, State};
 use serde::Serialize;
 
+pub use bench_stats::{Timing, format_duration, format_percent, median, targets, verdict};
+
 use crate::error::{Error, Result};
 use harness::import::Fmu;
 use harness::import::{LogMessage, Value};
@@ -73,19 +75,6 @@ pub const BACK_TO_BACK_BLOCK: usize = 10;
 /// Largest difference allowed between the direct and the FMU trajectory.
 pub const TRAJECTORY_TOLERANCE: f64 = 1e-12;
 
-/// Targets the figures are held against (the FMPy and memory targets are checked by
-/// `cargo xtask bench`, which runs the FMPy loop and `cosim run` as a child).
-pub mod targets {
-    /// FMI path over the direct path, at most.
-    pub const FMI_OVER_DIRECT: f64 = 1.2;
-    /// A run logged with the binary (protobuf) encoding over the run without
-    /// logging, at most.
-    pub const PROTOBUF_OVER_FMI: f64 = 2.0;
-    /// The MCAP observer over a bare `mcap` crate loop writing the same bytes with
-    /// the same options, at most.
-    pub const OBSERVER_OVER_BARE_MCAP: f64 = 1.25;
-}
-
 /// How to benchmark.
 #[derive(Debug, Clone)]
 pub struct BenchOptions {
@@ -104,46 +93,6 @@ impl Default for BenchOptions {
             warmup: 5,
             base_dir: std::env::current_dir().unwrap_or_else(|_| ".".into()),
         }
-    }
-}
-
-/// The spread of one measurement, seconds per 10 s run.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Timing {
-    /// Median.
-    pub median_s: f64,
-    /// Fastest.
-    pub min_s: f64,
-    /// Repetitions.
-    pub runs: usize,
-}
-
-impl Timing {
-    /// The median and minimum of `samples` (NaN when there are none).
-    pub fn of(samples: &[Duration]) -> Timing {
-        Timing::of_seconds(seconds(samples))
-    }
-
-    /// The median and minimum of `samples`, seconds (NaN when there are none).
-    pub fn of_seconds(mut samples: Vec<f64>) -> Timing {
-        samples.sort_by(f64::total_cmp);
-        Timing {
-            median_s: median(&samples),
-            min_s: samples.first().copied().unwrap_or(f64::NAN),
-            runs: samples.len(),
-        }
-    }
-}
-
-/// The median of `sorted` (ascending), NaN when it is empty.
-pub fn median(sorted: &[f64]) -> f64 {
-    let n = sorted.len();
-    if n == 0 {
-        f64::NAN
-    } else if n % 2 == 1 {
-        sorted[n / 2]
-    } else {
-        (sorted[n / 2 - 1] + sorted[n / 2]) / 2.0
     }
 }
 
@@ -472,28 +421,6 @@ impl BenchReport {
         );
         out
     }
-}
-
-/// `PASS` or `FAIL`.
-pub fn verdict(pass: bool) -> &'static str {
-    if pass { "PASS" } else { "FAIL" }
-}
-
-/// Seconds as `0.742 ms` or `12.3 ms`.
-pub fn format_duration(seconds: f64) -> String {
-    let ms = seconds * 1e3;
-    if ms < 10.0 {
-        format!("{ms:.3} ms")
-    } else if ms < 1000.0 {
-        format!("{ms:.1} ms")
-    } else {
-        format!("{seconds:.2} s")
-    }
-}
-
-/// A fraction as `+12.3%`.
-pub fn format_percent(fraction: f64) -> String {
-    format!("{:+.1}%", fraction * 100.0)
 }
 
 /// The closed loop with the model code called directly, in the master's order: at

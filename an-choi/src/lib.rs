@@ -12,14 +12,16 @@
 //! - [`design`]: `cosim design`, gains by pole placement and LQR;
 //! - [`bench`](mod@bench): `cosim bench`, the cost of the FMI layer and of MCAP
 //!   logging against the model code called directly;
-//! - [`crosscheck`]: reference results for the FMI cross-check files
-//!   (`cargo xtask crosscheck`).
+//! - [`crosscheck`]: reference results for the FMI cross-check files, and
+//!   [`crosscheck_files`], the files themselves (`cargo xtask crosscheck`, through the
+//!   `crosscheck-files` binary).
 //!
 //! The `report` crate builds the reproduction report on this crate; the `cosim`
 //! binary wires it and the master together.
 
 pub mod bench;
 pub mod crosscheck;
+pub mod crosscheck_files;
 pub mod design;
 pub mod error;
 pub mod scenario;

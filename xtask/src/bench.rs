@@ -32,13 +32,13 @@ use std::path::Path;
 use std::process::{Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
-use an_choi::bench::{Timing, format_duration, format_percent, median, verdict};
+use bench_stats::{Timing, format_duration, format_percent, median, verdict};
 use serde_json::Value;
 
 use super::{Result, build_cosim, package_fmus, python_venv, scale, workspace_root};
 
 // The study's targets; the rest, as in the README.
-use an_choi::bench::targets::{FMI_OVER_DIRECT, OBSERVER_OVER_BARE_MCAP, PROTOBUF_OVER_FMI};
+use bench_stats::targets::{FMI_OVER_DIRECT, OBSERVER_OVER_BARE_MCAP, PROTOBUF_OVER_FMI};
 
 const FMPY_OVER_FMI: f64 = 20.0;
 const PEAK_RSS_MB: f64 = 30.0;

@@ -14,10 +14,13 @@
 //!   scale benchmark, and print every ratio in tables (see [`bench`](mod@bench)).
 //! - `cargo xtask crosscheck`: package the FMUs, then write the FMI cross-check files
 //!   of each (FMU, inputs, reference result, options, ReadMe) under
-//!   `target/cross-check/` (see [`crosscheck`]).
+//!   `target/cross-check/` (the `crosscheck-files` binary of the `an-choi` crate).
+//!
+//! xtask depends on neither the master nor the study: it builds and runs their
+//! binaries, so that the first `cargo xtask` on a fresh clone does not compile their
+//! libraries in debug only to build them again in release.
 
 mod bench;
-mod crosscheck;
 mod scale;
 
 use clap::{Parser, Subcommand};
@@ -136,9 +139,7 @@ fn main() -> ExitCode {
             grid_rounds,
             scale_rounds,
         }),
-        Task::Crosscheck => {
-            package_fmus().and_then(|paths| crosscheck::write_all(&workspace_root(), &paths))
-        }
+        Task::Crosscheck => package_fmus().and_then(|paths| write_crosscheck_files(&paths)),
     };
     match outcome {
         Ok(()) => ExitCode::SUCCESS,
@@ -364,6 +365,22 @@ fn run_cosim(args: &[String]) -> Result {
     ]);
     cmd.args(args);
     run(&mut cmd, "cosim run")
+}
+
+/// `crosscheck-files ROOT FMU...` of the study crate, in release.
+fn write_crosscheck_files(fmus: &[PathBuf]) -> Result {
+    let mut cmd = cargo();
+    cmd.args([
+        "run",
+        "--release",
+        "--package",
+        "an-choi",
+        "--bin",
+        "crosscheck-files",
+        "--",
+    ]);
+    cmd.arg(workspace_root()).args(fmus);
+    run(&mut cmd, "writing the FMI cross-check files")
 }
 
 fn run_report(args: &[String]) -> Result {

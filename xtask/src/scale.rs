@@ -23,7 +23,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Instant;
 
-use an_choi::bench::{Timing, format_duration, verdict};
+use bench_stats::{Timing, format_duration, verdict};
 use serde_json::Value;
 
 use super::Result;

@@ -1,4 +1,5 @@
-//! `cargo xtask crosscheck`: the files the FMI Cross-Check rules (version 4.1,
+//! The cross-check file set (`cargo xtask crosscheck`, which runs the
+//! `crosscheck-files` binary of this crate): the files the FMI Cross-Check rules (version 4.1,
 //! section 9.1.4, and the repository README of modelica/fmi-cross-check) ask of an
 //! exporting tool, for each FMU, in
 //! `target/cross-check/fmus/2.0/cs/linux64/an-choi-fmu/<version>/<Model_Name>/`:
@@ -7,7 +8,7 @@
 //! - `<Model_Name>_in.csv`: the input signals (both FMUs have inputs), one row per
 //!   communication point;
 //! - `<Model_Name>_ref.csv`: the reference result, computed by the harness running the
-//!   FMU alone with those inputs ([`an_choi::crosscheck::reference_run`]);
+//!   FMU alone with those inputs ([`reference_run`]);
 //! - `<Model_Name>_ref.opt`: `StartTime`, `StopTime`, `StepSize`, `RelTol`;
 //! - `ReadMe.txt`: what the FMU is and how the reference was made.
 //!
@@ -18,7 +19,7 @@
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
-use an_choi::crosscheck::{Table, ref_opt, reference_run};
+use crate::crosscheck::{Table, ref_opt, reference_run};
 use harness::scenario::TimeGrid;
 
 /// The tool name in the cross-check tree.
