@@ -147,8 +147,10 @@ impl AtomicFile {
         &self.partial
     }
 
-    /// Flushes the partial file, syncs it, and renames it onto the target. Once
-    /// committed, the file takes no more writes; committing again does nothing.
+    /// Flushes the partial file and renames it onto the target. Once committed, the
+    /// file takes no more writes; committing again does nothing. The rename is what
+    /// makes the file appear whole to every other process; there is no `fsync`, which
+    /// would only matter if the machine lost power and costs milliseconds per file.
     pub fn commit(&mut self) -> Result<()> {
         let Some(out) = self.out.take() else {
             return Ok(());
@@ -156,7 +158,6 @@ impl AtomicFile {
         let file = out
             .into_inner()
             .map_err(|e| Error::io(&self.partial, e.into_error()))?;
-        file.sync_all().map_err(|e| Error::io(&self.partial, e))?;
         drop(file);
         std::fs::rename(&self.partial, &self.target).map_err(|e| Error::io(&self.target, e))
     }
