@@ -247,13 +247,10 @@ impl fmt::Display for PendulumSummary {
 
 #[cfg(test)]
 mod tests {
-    use std::collections::BTreeMap;
     use std::path::Path;
-    use std::sync::Arc;
 
     use super::*;
     use harness::import::ModelDescription;
-    use harness::observer::InstanceSetup;
     use harness::scenario::TimeGrid;
 
     fn setup(xml_variables: &str) -> RunSetup {
@@ -261,21 +258,13 @@ mod tests {
             r#"<fmiModelDescription fmiVersion="2.0" modelName="M" guid="g">
 <CoSimulation modelIdentifier="M"/><ModelVariables>{xml_variables}</ModelVariables></fmiModelDescription>"#
         );
-        let md = Arc::new(ModelDescription::parse(Path::new("m.fmu"), &xml).unwrap());
-        RunSetup {
-            grid: TimeGrid {
-                start_ns: 0,
-                step_ns: 1_000_000_000,
-                steps: 3,
-            },
-            instances: vec![InstanceSetup {
-                name: "m".into(),
-                recorded: (0..md.variables.len()).collect(),
-                model_description: md,
-            }],
-            connections: Vec::new(),
-            metadata: BTreeMap::new(),
-        }
+        let md = ModelDescription::parse(Path::new("m.fmu"), &xml).unwrap();
+        let grid = TimeGrid {
+            start_ns: 0,
+            step_ns: 1_000_000_000,
+            steps: 3,
+        };
+        RunSetup::for_instance("m", md, grid)
     }
 
     fn feed(observer: &mut PendulumSummaryObserver, rows: &[&[f64]]) {

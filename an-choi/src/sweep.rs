@@ -1822,20 +1822,12 @@ mod tests {
     fn judge(points: &[(f64, f64)]) -> Outcome {
         let model =
             harness::import::ModelDescription::parse(Path::new("p.fmu"), PLANT_XML).unwrap();
-        let setup = RunSetup {
-            grid: harness::scenario::TimeGrid {
-                start_ns: 0,
-                step_ns: NANOS_PER_SECOND,
-                steps: 10,
-            },
-            instances: vec![harness::observer::InstanceSetup {
-                name: PLANT.to_string(),
-                model_description: std::sync::Arc::new(model),
-                recorded: vec![0, 1],
-            }],
-            connections: Vec::new(),
-            metadata: BTreeMap::new(),
+        let grid = harness::scenario::TimeGrid {
+            start_ns: 0,
+            step_ns: NANOS_PER_SECOND,
+            steps: 10,
         };
+        let setup = RunSetup::for_instance(PLANT, model, grid);
         let mut observer = CriterionObserver::new(Criterion::ISSUE);
         observer.start(&setup).unwrap();
         for (k, &(theta, z)) in points.iter().enumerate() {

@@ -197,13 +197,11 @@ impl fmt::Display for Summary {
 
 #[cfg(test)]
 mod tests {
-    use std::collections::BTreeMap;
     use std::path::Path;
-    use std::sync::Arc;
 
     use super::*;
     use crate::import::ModelDescription;
-    use crate::observer::{InstanceSetup, RecordedConnection};
+    use crate::observer::RecordedConnection;
     use crate::scenario::TimeGrid;
 
     fn setup(xml_variables: &str, connections: Vec<RecordedConnection>) -> RunSetup {
@@ -211,20 +209,15 @@ mod tests {
             r#"<fmiModelDescription fmiVersion="2.0" modelName="M" guid="g">
 <CoSimulation modelIdentifier="M"/><ModelVariables>{xml_variables}</ModelVariables></fmiModelDescription>"#
         );
-        let md = Arc::new(ModelDescription::parse(Path::new("m.fmu"), &xml).unwrap());
+        let md = ModelDescription::parse(Path::new("m.fmu"), &xml).unwrap();
+        let grid = TimeGrid {
+            start_ns: 0,
+            step_ns: 1_000_000_000,
+            steps: 3,
+        };
         RunSetup {
-            grid: TimeGrid {
-                start_ns: 0,
-                step_ns: 1_000_000_000,
-                steps: 3,
-            },
-            instances: vec![InstanceSetup {
-                name: "m".into(),
-                recorded: (0..md.variables.len()).collect(),
-                model_description: md,
-            }],
             connections,
-            metadata: BTreeMap::new(),
+            ..RunSetup::for_instance("m", md, grid)
         }
     }
 

@@ -39,6 +39,28 @@ pub struct RunSetup {
     pub metadata: BTreeMap<String, String>,
 }
 
+impl RunSetup {
+    /// The setup of one instance recording every variable of its model, with no
+    /// connections and no metadata: what an observer sees when it is tested on its
+    /// own, fed points by hand.
+    pub fn for_instance(
+        name: &str,
+        model_description: ModelDescription,
+        grid: TimeGrid,
+    ) -> RunSetup {
+        RunSetup {
+            grid,
+            instances: vec![InstanceSetup {
+                name: name.to_string(),
+                recorded: (0..model_description.variables.len()).collect(),
+                model_description: Arc::new(model_description),
+            }],
+            connections: Vec::new(),
+            metadata: BTreeMap::new(),
+        }
+    }
+}
+
 /// One instance and the variables recorded for it.
 #[derive(Debug, Clone)]
 pub struct InstanceSetup {
