@@ -574,7 +574,9 @@ fn timed_mcap_run(
 }
 
 /// Everything the observers of one run saw: the setup, every point, every log
-/// message, so that an observer can be timed alone.
+/// message, so that an observer can be timed alone. Not a [`MemoryRecorder`]: that
+/// flattens each point into one row, and splitting the rows back into instances
+/// would be timed with the observer.
 #[derive(Default)]
 struct Capture {
     setup: Option<RunSetup>,

@@ -252,7 +252,6 @@ fn usage_errors_exit_2_with_one_line() {
 #[cfg(unix)]
 #[test]
 fn ctrl_c_stops_the_run_and_finishes_the_file() {
-    use std::time::{Duration, Instant};
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("interrupted.mcap");
     let child = Command::new(env!("CARGO_BIN_EXE_cosim"))
@@ -264,23 +263,11 @@ fn ctrl_c_stops_the_run_and_finishes_the_file() {
         .unwrap();
     // Wait until the run is under way (its partial file exists: the named file
     // appears only when finished), then interrupt it.
-    let started = Instant::now();
-    let partial_exists = || {
-        std::fs::read_dir(dir.path()).unwrap().flatten().any(|e| {
-            e.file_name()
-                .to_string_lossy()
-                .starts_with(".interrupted.mcap.")
-        })
-    };
-    while !partial_exists() {
-        assert!(
-            started.elapsed() < Duration::from_secs(60),
-            "the run did not start"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_for("the partial MCAP file", || {
+        !entries(dir.path(), ".interrupted.mcap.").is_empty()
+    });
     assert!(!out.exists(), "the named file appears only when finished");
-    std::thread::sleep(Duration::from_millis(200));
+    std::thread::sleep(std::time::Duration::from_millis(200));
     let status = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status()
