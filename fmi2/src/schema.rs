@@ -61,7 +61,10 @@ pub enum VarType {
 }
 
 /// `as_str` and `parse` from one table of (variant, XML text) pairs, so that the
-/// writer's and the reader's spelling cannot differ.
+/// writer's and the reader's spelling cannot differ. Exported for the `fmi3` crate's
+/// enums, which follow the same pattern.
+#[doc(hidden)]
+#[macro_export]
 macro_rules! xml_names {
     ($type:ident { $($variant:ident => $text:literal),* $(,)? }) => {
         impl $type {
