@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="NonlinearController" guid="{d9bc9078-db98-5901-a796-351c4789c23f}" description="Sampled nonlinear (or linear) stabilizing controller of An and Choi (1995) with backward-difference rates" author="an-choi-fmu contributors" version="0.1.0" generationTool="fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="NonlinearController" guid="{d9bc9078-db98-5901-a796-351c4789c23f}" description="Sampled nonlinear (or linear) stabilizing controller of An and Choi (1995) with backward-difference rates" author="an-choi-fmu contributors" version="0.1.0" generationTool="fmu-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="NonlinearController" canHandleVariableCommunicationStepSize="false" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>
     <Unit name="V">

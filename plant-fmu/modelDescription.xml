@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="InvertedPendulum" guid="{c4bece5f-4a8d-50c6-afba-b5a1bfe28639}" description="Nonlinear cart-pendulum of An and Choi (1995), eqs (5)-(7) with Table 1 parameters" author="an-choi-fmu contributors" version="0.1.0" generationTool="fmi2-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="InvertedPendulum" guid="{c4bece5f-4a8d-50c6-afba-b5a1bfe28639}" description="Nonlinear cart-pendulum of An and Choi (1995), eqs (5)-(7) with Table 1 parameters" author="an-choi-fmu contributors" version="0.1.0" generationTool="fmu-export 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <ModelExchange modelIdentifier="InvertedPendulum" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <CoSimulation modelIdentifier="InvertedPendulum" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="true"/>
   <UnitDefinitions>

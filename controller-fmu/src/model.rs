@@ -1,6 +1,6 @@
 //! The controller's variable table and its FMI model.
 
-use fmi2_export::{Fmi2Model, LOG_CATEGORIES, StepError};
+use fmu_export::{FmuModel, LOG_CATEGORIES, StepError};
 use model_description::{
     BooleanVar, CoSimulationCaps, DefaultExperiment, IntegerVar, Kind, ModelInfo, RealVar,
     ScalarVariable,
@@ -198,7 +198,7 @@ pub static INFO: ModelInfo = ModelInfo {
     description: "Sampled nonlinear (or linear) stabilizing controller of An and Choi (1995) with backward-difference rates",
     author: "an-choi-fmu contributors",
     version: env!("CARGO_PKG_VERSION"),
-    generation_tool: concat!("fmi2-export ", env!("CARGO_PKG_VERSION")),
+    generation_tool: concat!("fmu-export ", env!("CARGO_PKG_VERSION")),
     co_simulation: Some(CoSimulationCaps {
         can_handle_variable_communication_step_size: false,
         can_get_and_set_fmu_state: true,
@@ -219,7 +219,7 @@ pub static INFO: ModelInfo = ModelInfo {
 /// Relative tolerance on `h == sample_period`.
 const PERIOD_TOLERANCE: f64 = 1e-9;
 
-impl Fmi2Model for NonlinearController {
+impl FmuModel for NonlinearController {
     fn info() -> &'static ModelInfo {
         &INFO
     }

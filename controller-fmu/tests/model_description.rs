@@ -2,8 +2,8 @@
 //! GUID is the one the binary accepts.
 
 use controller_fmu::NonlinearController;
-use fmi2_export::{
-    Fmi2Model, check_committed_model_description, model_description_xml, model_guid,
+use fmu_export::{
+    FmuModel, check_committed_model_description, model_description_xml, model_guid,
 };
 use std::path::Path;
 

@@ -1,4 +1,4 @@
-//! The FMI 2.0 vocabulary, written once and shared by the exporter (`fmi2-export`,
+//! The FMI 2.0 vocabulary, written once and shared by the exporter (`fmu-export`,
 //! `modelDescription`) and the importer (`harness`):
 //!
 //! - [`ffi`]: the C types and constants of `fmi2TypesPlatform.h` and

@@ -25,8 +25,8 @@ fn direct(c: &mut Criterion) {
 }
 
 fn through_c_abi(c: &mut Criterion) {
-    use fmi2_export::ffi::{FMI2_OK, fmi2CallbackFunctions};
-    let guid = std::ffi::CString::new(fmi2_export::model_guid::<plant_fmu::InvertedPendulum>())
+    use fmu_export::ffi::{FMI2_OK, fmi2CallbackFunctions};
+    let guid = std::ffi::CString::new(fmu_export::model_guid::<plant_fmu::InvertedPendulum>())
         .expect("a GUID has no NUL");
     let callbacks = fmi2CallbackFunctions {
         logger: None,

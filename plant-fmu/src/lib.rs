@@ -3,10 +3,10 @@
 //! [`InvertedPendulum`] wraps [`pendulum_model::plant::CartPendulum`] in a variable
 //! table ([`model::VARIABLES`]); the table generates `modelDescription.xml`, the GUID
 //! and the documentation, and drives get/set. The library exports the FMI 2.0 C API
-//! for it (see `fmi2_export::export_fmi2!`).
+//! for it (see `fmu_export::export_fmi2!`).
 
 pub mod model;
 
 pub use model::InvertedPendulum;
 
-fmi2_export::export_fmi2!(model::InvertedPendulum);
+fmu_export::export_fmi2!(model::InvertedPendulum);

@@ -1,6 +1,6 @@
 //! The plant's variable table and its FMI model.
 
-use fmi2_export::{Fmi2Model, LOG_CATEGORIES, StepError};
+use fmu_export::{FmuModel, LOG_CATEGORIES, StepError};
 use model_description::{
     BooleanVar, Causality, CoSimulationCaps, DefaultExperiment, IntegerVar, Kind,
     ModelExchangeCaps, ModelInfo, RealVar, ScalarVariable, Variability,
@@ -395,7 +395,7 @@ pub static INFO: ModelInfo = ModelInfo {
     description: "Nonlinear cart-pendulum of An and Choi (1995), eqs (5)-(7) with Table 1 parameters",
     author: "an-choi-fmu contributors",
     version: env!("CARGO_PKG_VERSION"),
-    generation_tool: concat!("fmi2-export ", env!("CARGO_PKG_VERSION")),
+    generation_tool: concat!("fmu-export ", env!("CARGO_PKG_VERSION")),
     co_simulation: Some(CoSimulationCaps {
         can_handle_variable_communication_step_size: true,
         can_get_and_set_fmu_state: true,
@@ -417,7 +417,7 @@ pub static INFO: ModelInfo = ModelInfo {
     equations_html: EQUATIONS_HTML,
 };
 
-impl Fmi2Model for InvertedPendulum {
+impl FmuModel for InvertedPendulum {
     fn info() -> &'static ModelInfo {
         &INFO
     }

@@ -1,8 +1,8 @@
 //! The committed modelDescription.xml is what the variable table generates, and its
 //! GUID is the one the binary accepts.
 
-use fmi2_export::{
-    Fmi2Model, check_committed_model_description, model_description_xml, model_guid,
+use fmu_export::{
+    FmuModel, check_committed_model_description, model_description_xml, model_guid,
 };
 use plant_fmu::InvertedPendulum;
 use std::path::Path;

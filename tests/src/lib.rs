@@ -726,7 +726,7 @@ fn warn_if_stale(fmu: &Path) {
     };
     let root = workspace_root();
     let sources = [
-        "fmi2-export/src",
+        "fmu-export/src",
         "modelDescription/src",
         "pendulum-model/src",
         "plant-fmu/src",

@@ -28,7 +28,7 @@
 //! - every log message belongs to a switched-on category, carries the status of its
 //!   category, and is a printf format with no conversion but `%%`.
 //!
-//! The state model follows `fmi2-export/src/state.rs` (the allowed states of every
+//! The state model follows `fmu-export/src/state.rs` (the allowed states of every
 //! function, FMI 2.0.4 sections 3.2.3 and 4.2.4); the Co-Simulation status functions are
 //! refused on a Model Exchange instance, as the Model Exchange functions are on a
 //! Co-Simulation one. The cases are drawn from a fixed seed so that the counts printed at the end are reproducible;
@@ -668,7 +668,7 @@ fn case(variables: &[Variable], model_identifier: &str) -> impl Strategy<Value =
 // The model
 // -----------------------------------------------------------------------------------------
 
-/// The states of `fmi2-export/src/state.rs`. `Error` is reached only by a panic inside
+/// The states of `fmu-export/src/state.rs`. `Error` is reached only by a panic inside
 /// the model, which no call here should cause.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum State {
@@ -874,7 +874,7 @@ struct Model<'a> {
     serialized: Vec<Saved>,
 }
 
-/// Relative tolerance of the time comparisons, as in `fmi2-export/src/instance.rs`;
+/// Relative tolerance of the time comparisons, as in `fmu-export/src/instance.rs`;
 /// the generated times are either exact or far off, so the exact value does not matter.
 const TIME_TOLERANCE: f64 = 1e-9;
 

@@ -1,5 +1,5 @@
 //! Writes `modelDescription.xml` and `documentation/index.html` of the
 //! InvertedPendulum FMU into the directory given as the only argument.
 fn main() -> std::process::ExitCode {
-    fmi2_export::write_fmu_files_main::<plant_fmu::InvertedPendulum>()
+    fmu_export::write_fmu_files_main::<plant_fmu::InvertedPendulum>()
 }

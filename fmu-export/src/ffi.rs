@@ -10,7 +10,7 @@
 use crate::instance::{FmuKind, Instance, StatusKind};
 use crate::logging::{Category, Logger};
 use crate::state::Function;
-use crate::{Failure, FailureStatus, Fmi2Model, Success};
+use crate::{Failure, FailureStatus, FmuModel, Success};
 use std::ffi::{CStr, CString, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
@@ -85,7 +85,7 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 
 /// Maps a call's result to its status, logging the failure.
 #[inline]
-fn finish<M: Fmi2Model>(instance: &Instance<M>, result: crate::Result) -> fmi2Status {
+fn finish<M: FmuModel>(instance: &Instance<M>, result: crate::Result) -> fmi2Status {
     if let Err(failure) = &result {
         log_failure(instance, failure);
     }
@@ -94,7 +94,7 @@ fn finish<M: Fmi2Model>(instance: &Instance<M>, result: crate::Result) -> fmi2St
 
 #[cold]
 #[inline(never)]
-fn log_failure<M: Fmi2Model>(instance: &Instance<M>, failure: &Failure) {
+fn log_failure<M: FmuModel>(instance: &Instance<M>, failure: &Failure) {
     instance.log_failure(failure);
 }
 
@@ -103,7 +103,7 @@ fn log_failure<M: Fmi2Model>(instance: &Instance<M>, failure: &Failure) {
 /// # Safety
 /// `c` must be NULL or a pointer returned by [`instantiate`] for the same `M` and not
 /// yet freed.
-unsafe fn call<M: Fmi2Model>(
+unsafe fn call<M: FmuModel>(
     c: fmi2Component,
     function: Function,
     body: impl FnOnce(&mut Instance<M>) -> crate::Result,
@@ -128,7 +128,7 @@ unsafe fn call<M: Fmi2Model>(
 /// After a panic inside a call: poisons the instance and logs what happened.
 #[cold]
 #[inline(never)]
-fn panicked<M: Fmi2Model>(
+fn panicked<M: FmuModel>(
     instance: &mut Instance<M>,
     function: Function,
     payload: &(dyn std::any::Any + Send),
@@ -215,7 +215,7 @@ unsafe fn c_str<'a>(s: fmi2String) -> Option<&'a str> {
 /// # Safety
 /// Arguments as the FMI 2.0 standard defines them.
 #[allow(clippy::too_many_arguments)]
-pub unsafe fn instantiate<M: Fmi2Model>(
+pub unsafe fn instantiate<M: FmuModel>(
     instance_name: fmi2String,
     fmu_type: fmi2Type,
     guid: fmi2String,
@@ -293,7 +293,7 @@ pub unsafe fn instantiate<M: Fmi2Model>(
 ///
 /// # Safety
 /// `c` must be NULL or a live instance of `M`; it is invalid afterwards.
-pub unsafe fn free_instance<M: Fmi2Model>(c: fmi2Component) {
+pub unsafe fn free_instance<M: FmuModel>(c: fmi2Component) {
     if c.is_null() {
         return;
     }
@@ -311,7 +311,7 @@ pub unsafe fn free_instance<M: Fmi2Model>(c: fmi2Component) {
 ///
 /// # Safety
 /// Arguments as the FMI 2.0 standard defines them.
-pub unsafe fn set_debug_logging<M: Fmi2Model>(
+pub unsafe fn set_debug_logging<M: FmuModel>(
     c: fmi2Component,
     logging_on: fmi2Boolean,
     n_categories: usize,
@@ -341,7 +341,7 @@ pub unsafe fn set_debug_logging<M: Fmi2Model>(
 ///
 /// # Safety
 /// Arguments as the FMI 2.0 standard defines them.
-pub unsafe fn setup_experiment<M: Fmi2Model>(
+pub unsafe fn setup_experiment<M: FmuModel>(
     c: fmi2Component,
     _tolerance_defined: fmi2Boolean,
     _tolerance: f64,
@@ -369,7 +369,7 @@ macro_rules! simple_calls {
             ///
             /// # Safety
             /// `c` must be NULL or a live instance of `M`.
-            pub unsafe fn $fn_name<M: Fmi2Model>(c: fmi2Component) -> fmi2Status {
+            pub unsafe fn $fn_name<M: FmuModel>(c: fmi2Component) -> fmi2Status {
                 unsafe {
                     call::<M>(c, Function::$function, |instance| {
                         instance.logger().log_call(|| concat!("fmi2", stringify!($function), "()").to_string());
@@ -393,7 +393,7 @@ simple_calls! {
 ///
 /// # Safety
 /// `c` must be NULL or a live instance of `M`.
-pub unsafe fn unsupported<M: Fmi2Model>(c: fmi2Component, function: Function) -> fmi2Status {
+pub unsafe fn unsupported<M: FmuModel>(c: fmi2Component, function: Function) -> fmi2Status {
     unsafe {
         call::<M>(c, function, |_| {
             Err(Failure::error(format!(
@@ -427,7 +427,7 @@ fn unsupported_reason(function: Function) -> &'static str {
 ///
 /// # Safety
 /// `c` must be NULL or a live instance of `M`.
-pub unsafe fn cancel_step<M: Fmi2Model>(c: fmi2Component) -> fmi2Status {
+pub unsafe fn cancel_step<M: FmuModel>(c: fmi2Component) -> fmi2Status {
     unsafe { unsupported::<M>(c, Function::CancelStep) }
 }
 
@@ -435,7 +435,7 @@ pub unsafe fn cancel_step<M: Fmi2Model>(c: fmi2Component) -> fmi2Status {
 ///
 /// # Safety
 /// Arguments as the FMI 2.0 standard defines them.
-pub unsafe fn get_real<M: Fmi2Model>(
+pub unsafe fn get_real<M: FmuModel>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -455,7 +455,7 @@ pub unsafe fn get_real<M: Fmi2Model>(
 ///
 /// # Safety
 /// Arguments as the FMI 2.0 standard defines them.
-pub unsafe fn get_integer<M: Fmi2Model>(
+pub unsafe fn get_integer<M: FmuModel>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -475,7 +475,7 @@ pub unsafe fn get_integer<M: Fmi2Model>(
 ///
 /// # Safety
 /// Arguments as the FMI 2.0 standard defines them.
-pub unsafe fn get_boolean<M: Fmi2Model>(
+pub unsafe fn get_boolean<M: FmuModel>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -500,7 +500,7 @@ pub unsafe fn get_boolean<M: Fmi2Model>(
 ///
 /// # Safety
 /// Arguments as the FMI 2.0 standard defines them.
-pub unsafe fn get_string<M: Fmi2Model>(
+pub unsafe fn get_string<M: FmuModel>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -520,7 +520,7 @@ pub unsafe fn get_string<M: Fmi2Model>(
 ///
 /// # Safety
 /// Arguments as the FMI 2.0 standard defines them.
-pub unsafe fn set_real<M: Fmi2Model>(
+pub unsafe fn set_real<M: FmuModel>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -543,7 +543,7 @@ pub unsafe fn set_real<M: Fmi2Model>(
 ///
 /// # Safety
 /// Arguments as the FMI 2.0 standard defines them.
-pub unsafe fn set_integer<M: Fmi2Model>(
+pub unsafe fn set_integer<M: FmuModel>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -566,7 +566,7 @@ pub unsafe fn set_integer<M: Fmi2Model>(
 ///
 /// # Safety
 /// Arguments as the FMI 2.0 standard defines them.
-pub unsafe fn set_boolean<M: Fmi2Model>(
+pub unsafe fn set_boolean<M: FmuModel>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -590,7 +590,7 @@ pub unsafe fn set_boolean<M: Fmi2Model>(
 ///
 /// # Safety
 /// Arguments as the FMI 2.0 standard defines them.
-pub unsafe fn set_string<M: Fmi2Model>(
+pub unsafe fn set_string<M: FmuModel>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     nvr: usize,
@@ -610,7 +610,7 @@ pub unsafe fn set_string<M: Fmi2Model>(
 ///
 /// # Safety
 /// `c` must be NULL or a live instance of `M`.
-pub unsafe fn do_step<M: Fmi2Model>(
+pub unsafe fn do_step<M: FmuModel>(
     c: fmi2Component,
     current_communication_point: f64,
     communication_step_size: f64,
@@ -655,7 +655,7 @@ unsafe fn write_out<T>(ptr: *mut T, value: T, function: Function) -> crate::Resu
 ///
 /// # Safety
 /// `c` must be NULL or a live instance of `M`.
-unsafe fn unavailable_status<M: Fmi2Model, T>(
+unsafe fn unavailable_status<M: FmuModel, T>(
     c: fmi2Component,
     function: Function,
     kind: fmi2StatusKind,
@@ -680,7 +680,7 @@ unsafe fn unavailable_status<M: Fmi2Model, T>(
 ///
 /// # Safety
 /// Arguments as the FMI 2.0 standard defines them.
-pub unsafe fn get_status<M: Fmi2Model>(
+pub unsafe fn get_status<M: FmuModel>(
     c: fmi2Component,
     kind: fmi2StatusKind,
     value: *mut fmi2Status,
@@ -692,7 +692,7 @@ pub unsafe fn get_status<M: Fmi2Model>(
 ///
 /// # Safety
 /// Arguments as the FMI 2.0 standard defines them.
-pub unsafe fn get_real_status<M: Fmi2Model>(
+pub unsafe fn get_real_status<M: FmuModel>(
     c: fmi2Component,
     kind: fmi2StatusKind,
     value: *mut f64,
@@ -712,7 +712,7 @@ pub unsafe fn get_real_status<M: Fmi2Model>(
 ///
 /// # Safety
 /// Arguments as the FMI 2.0 standard defines them.
-pub unsafe fn get_integer_status<M: Fmi2Model>(
+pub unsafe fn get_integer_status<M: FmuModel>(
     c: fmi2Component,
     kind: fmi2StatusKind,
     value: *mut fmi2Integer,
@@ -724,7 +724,7 @@ pub unsafe fn get_integer_status<M: Fmi2Model>(
 ///
 /// # Safety
 /// Arguments as the FMI 2.0 standard defines them.
-pub unsafe fn get_boolean_status<M: Fmi2Model>(
+pub unsafe fn get_boolean_status<M: FmuModel>(
     c: fmi2Component,
     kind: fmi2StatusKind,
     value: *mut fmi2Boolean,
@@ -744,7 +744,7 @@ pub unsafe fn get_boolean_status<M: Fmi2Model>(
 ///
 /// # Safety
 /// Arguments as the FMI 2.0 standard defines them.
-pub unsafe fn get_string_status<M: Fmi2Model>(
+pub unsafe fn get_string_status<M: FmuModel>(
     c: fmi2Component,
     kind: fmi2StatusKind,
     value: *mut fmi2String,
@@ -794,7 +794,7 @@ fn new_state_handle(bytes: Vec<u8>) -> fmi2FMUstate {
 ///
 /// # Safety
 /// Arguments as the FMI 2.0 standard defines them.
-pub unsafe fn get_fmu_state<M: Fmi2Model>(
+pub unsafe fn get_fmu_state<M: FmuModel>(
     c: fmi2Component,
     state: *mut fmi2FMUstate,
 ) -> fmi2Status {
@@ -819,7 +819,7 @@ pub unsafe fn get_fmu_state<M: Fmi2Model>(
 ///
 /// # Safety
 /// Arguments as the FMI 2.0 standard defines them.
-pub unsafe fn set_fmu_state<M: Fmi2Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
+pub unsafe fn set_fmu_state<M: FmuModel>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
     let function = Function::SetFmuState;
     unsafe {
         call::<M>(c, function, |instance| {
@@ -833,7 +833,7 @@ pub unsafe fn set_fmu_state<M: Fmi2Model>(c: fmi2Component, state: fmi2FMUstate)
 ///
 /// # Safety
 /// Arguments as the FMI 2.0 standard defines them.
-pub unsafe fn free_fmu_state<M: Fmi2Model>(
+pub unsafe fn free_fmu_state<M: FmuModel>(
     c: fmi2Component,
     state: *mut fmi2FMUstate,
 ) -> fmi2Status {
@@ -856,7 +856,7 @@ pub unsafe fn free_fmu_state<M: Fmi2Model>(
 ///
 /// # Safety
 /// Arguments as the FMI 2.0 standard defines them.
-pub unsafe fn serialized_fmu_state_size<M: Fmi2Model>(
+pub unsafe fn serialized_fmu_state_size<M: FmuModel>(
     c: fmi2Component,
     state: fmi2FMUstate,
     size: *mut usize,
@@ -874,7 +874,7 @@ pub unsafe fn serialized_fmu_state_size<M: Fmi2Model>(
 ///
 /// # Safety
 /// Arguments as the FMI 2.0 standard defines them.
-pub unsafe fn serialize_fmu_state<M: Fmi2Model>(
+pub unsafe fn serialize_fmu_state<M: FmuModel>(
     c: fmi2Component,
     state: fmi2FMUstate,
     bytes: *mut fmi2Byte,
@@ -902,7 +902,7 @@ pub unsafe fn serialize_fmu_state<M: Fmi2Model>(
 ///
 /// # Safety
 /// Arguments as the FMI 2.0 standard defines them.
-pub unsafe fn deserialize_fmu_state<M: Fmi2Model>(
+pub unsafe fn deserialize_fmu_state<M: FmuModel>(
     c: fmi2Component,
     bytes: *const fmi2Byte,
     size: usize,
@@ -932,7 +932,7 @@ pub unsafe fn deserialize_fmu_state<M: Fmi2Model>(
 ///
 /// # Safety
 /// Arguments as the FMI 2.0 standard defines them.
-pub unsafe fn get_directional_derivative<M: Fmi2Model>(
+pub unsafe fn get_directional_derivative<M: FmuModel>(
     c: fmi2Component,
     unknowns: *const fmi2ValueReference,
     n_unknowns: usize,
@@ -957,7 +957,7 @@ pub unsafe fn get_directional_derivative<M: Fmi2Model>(
 ///
 /// # Safety
 /// `c` must be NULL or a live instance of `M`.
-pub unsafe fn set_time<M: Fmi2Model>(c: fmi2Component, time: f64) -> fmi2Status {
+pub unsafe fn set_time<M: FmuModel>(c: fmi2Component, time: f64) -> fmi2Status {
     unsafe { call::<M>(c, Function::SetTime, |instance| instance.set_time(time)) }
 }
 
@@ -965,7 +965,7 @@ pub unsafe fn set_time<M: Fmi2Model>(c: fmi2Component, time: f64) -> fmi2Status 
 ///
 /// # Safety
 /// Arguments as the FMI 2.0 standard defines them.
-pub unsafe fn set_continuous_states<M: Fmi2Model>(
+pub unsafe fn set_continuous_states<M: FmuModel>(
     c: fmi2Component,
     x: *const f64,
     nx: usize,
@@ -983,7 +983,7 @@ pub unsafe fn set_continuous_states<M: Fmi2Model>(
 ///
 /// # Safety
 /// Arguments as the FMI 2.0 standard defines them.
-pub unsafe fn get_state_vector<M: Fmi2Model>(
+pub unsafe fn get_state_vector<M: FmuModel>(
     c: fmi2Component,
     function: Function,
     values: *mut f64,
@@ -1001,7 +1001,7 @@ pub unsafe fn get_state_vector<M: Fmi2Model>(
 ///
 /// # Safety
 /// Arguments as the FMI 2.0 standard defines them.
-pub unsafe fn get_event_indicators<M: Fmi2Model>(
+pub unsafe fn get_event_indicators<M: FmuModel>(
     c: fmi2Component,
     _values: *mut f64,
     n: usize,
@@ -1017,7 +1017,7 @@ pub unsafe fn get_event_indicators<M: Fmi2Model>(
 ///
 /// # Safety
 /// `c` must be NULL or a live instance of `M`.
-pub unsafe fn enter_event_mode<M: Fmi2Model>(c: fmi2Component) -> fmi2Status {
+pub unsafe fn enter_event_mode<M: FmuModel>(c: fmi2Component) -> fmi2Status {
     unsafe {
         call::<M>(c, Function::EnterEventMode, |instance| {
             instance.enter_event_mode()
@@ -1029,7 +1029,7 @@ pub unsafe fn enter_event_mode<M: Fmi2Model>(c: fmi2Component) -> fmi2Status {
 ///
 /// # Safety
 /// `c` must be NULL or a live instance of `M`.
-pub unsafe fn enter_continuous_time_mode<M: Fmi2Model>(c: fmi2Component) -> fmi2Status {
+pub unsafe fn enter_continuous_time_mode<M: FmuModel>(c: fmi2Component) -> fmi2Status {
     unsafe {
         call::<M>(c, Function::EnterContinuousTimeMode, |instance| {
             instance.enter_continuous_time_mode()
@@ -1041,7 +1041,7 @@ pub unsafe fn enter_continuous_time_mode<M: Fmi2Model>(c: fmi2Component) -> fmi2
 ///
 /// # Safety
 /// Arguments as the FMI 2.0 standard defines them.
-pub unsafe fn new_discrete_states<M: Fmi2Model>(
+pub unsafe fn new_discrete_states<M: FmuModel>(
     c: fmi2Component,
     event_info: *mut fmi2EventInfo,
 ) -> fmi2Status {
@@ -1072,7 +1072,7 @@ pub unsafe fn new_discrete_states<M: Fmi2Model>(
 ///
 /// # Safety
 /// Arguments as the FMI 2.0 standard defines them.
-pub unsafe fn completed_integrator_step<M: Fmi2Model>(
+pub unsafe fn completed_integrator_step<M: FmuModel>(
     c: fmi2Component,
     _no_set_fmu_state_prior_to_current_point: fmi2Boolean,
     enter_event_mode: *mut fmi2Boolean,

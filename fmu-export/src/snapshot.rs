@@ -18,7 +18,7 @@
 //! Settable variables (parameters and inputs) are stored by value in table order and
 //! restored through the table's setters, so derived model data is rebuilt exactly as
 //! when an importer sets them. What the table does not hold (the integrator state,
-//! previous samples) is the model's internal state ([`crate::Fmi2Model::internal_state`]).
+//! previous samples) is the model's internal state ([`crate::FmuModel::internal_state`]).
 
 use crate::state::ModelState;
 

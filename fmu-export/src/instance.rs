@@ -6,7 +6,7 @@
 use crate::logging::{Category, Logger};
 use crate::snapshot::{Snapshot, StoredValue};
 use crate::state::{Function, ModelState};
-use crate::{Failure, FailureStatus, Fmi2Model, Result, StepError, Success};
+use crate::{Failure, FailureStatus, FmuModel, Result, StepError, Success};
 use model_description::{Causality, Kind, ScalarVariable, VarType, Variability, format_real};
 
 /// The interface an instance was created for.
@@ -48,7 +48,7 @@ impl StatusKind {
 }
 
 /// An instance of model `M`.
-pub struct Instance<M: Fmi2Model> {
+pub struct Instance<M: FmuModel> {
     name: String,
     kind: FmuKind,
     logger: Logger,
@@ -63,7 +63,7 @@ pub struct Instance<M: Fmi2Model> {
 /// Relative tolerance when comparing a communication point with the instance's time.
 const TIME_TOLERANCE: f64 = 1e-9;
 
-impl<M: Fmi2Model> Instance<M> {
+impl<M: FmuModel> Instance<M> {
     /// A new instance in state `Instantiated`, with every start value applied.
     pub fn new(name: impl Into<String>, kind: FmuKind, logger: Logger) -> Self {
         Instance {
@@ -552,7 +552,7 @@ pub struct EventInfo {
     pub terminate_simulation: bool,
 }
 
-impl<M: Fmi2Model> Instance<M> {
+impl<M: FmuModel> Instance<M> {
     /// The interface the instance was created for.
     pub fn kind(&self) -> FmuKind {
         self.kind
@@ -918,7 +918,7 @@ fn range_failure(
 }
 
 /// A model with every start value of its table applied.
-fn fresh_model<M: Fmi2Model>() -> M {
+fn fresh_model<M: FmuModel>() -> M {
     let mut model = M::new();
     for var in M::variables() {
         match &var.kind {

@@ -1,7 +1,7 @@
 //! The FMI 2.0 export layer: the C ABI, the state machine, logging and status mapping,
 //! written once and shared by every model of the workspace.
 //!
-//! A model implements [`Fmi2Model`]: its [`ModelInfo`], its variable table (the single
+//! A model implements [`FmuModel`]: its [`ModelInfo`], its variable table (the single
 //! source for value references, get/set dispatch, `modelDescription.xml` and the GUID),
 //! and its equations. The model crate then invokes [`export_fmi2!`] once, which defines
 //! every `fmi2*` function of the FMI 2.0 common and Co-Simulation interfaces (and the
@@ -21,7 +21,7 @@
 //! There are no globals: two instances, or two FMUs in one process, share nothing.
 //!
 //! ```
-//! use fmi2_export::{Fmi2Model, StepError};
+//! use fmu_export::{FmuModel, StepError};
 //! use model_description::*;
 //!
 //! /// dx/dt = -k x, integrated exactly.
@@ -56,7 +56,7 @@
 //!     description: "exponential decay",
 //!     author: "",
 //!     version: "1.0",
-//!     generation_tool: "fmi2-export",
+//!     generation_tool: "fmu-export",
 //!     co_simulation: Some(CoSimulationCaps {
 //!         can_handle_variable_communication_step_size: true,
 //!         can_get_and_set_fmu_state: false,
@@ -64,12 +64,12 @@
 //!         provides_directional_derivative: false,
 //!     }),
 //!     model_exchange: None,
-//!     log_categories: fmi2_export::LOG_CATEGORIES,
+//!     log_categories: fmu_export::LOG_CATEGORIES,
 //!     default_experiment: None,
 //!     equations_html: "<p>dx/dt = -k x</p>",
 //! };
 //!
-//! impl Fmi2Model for Decay {
+//! impl FmuModel for Decay {
 //!     fn info() -> &'static ModelInfo { &INFO }
 //!     fn variables() -> &'static [ScalarVariable<Self>] { VARIABLES }
 //!     fn new() -> Self { Decay { x: 1.0, k: 0.0 } }
@@ -80,7 +80,7 @@
 //!     }
 //! }
 //!
-//! // In the model's cdylib crate: `fmi2_export::export_fmi2!(Decay);`
+//! // In the model's cdylib crate: `fmu_export::export_fmi2!(Decay);`
 //! ```
 
 pub mod ffi;
@@ -157,7 +157,7 @@ pub enum StepError {
 ///
 /// The export layer owns the state machine, time keeping, logging and the checking of
 /// every argument; the model only provides its description and equations.
-pub trait Fmi2Model: Sized + 'static {
+pub trait FmuModel: Sized + 'static {
     /// Everything about the model that is not a variable.
     fn info() -> &'static ModelInfo;
 
@@ -236,7 +236,7 @@ pub trait Fmi2Model: Sized + 'static {
 /// Hashing the table takes longer than the rest of `fmi2Instantiate`, and an importer
 /// that instantiates once per run (a parameter sweep) pays it every time, so each
 /// model's GUID is computed once per process and kept.
-pub fn model_guid<M: Fmi2Model>() -> &'static str {
+pub fn model_guid<M: FmuModel>() -> &'static str {
     use std::any::TypeId;
     use std::collections::HashMap;
     use std::sync::{Mutex, OnceLock};
@@ -252,19 +252,19 @@ pub fn model_guid<M: Fmi2Model>() -> &'static str {
 }
 
 /// `modelDescription.xml` of a model.
-pub fn model_description_xml<M: Fmi2Model>()
+pub fn model_description_xml<M: FmuModel>()
 -> std::result::Result<String, model_description::XmlError> {
     model_description::model_description_xml(M::info(), M::variables())
 }
 
 /// `documentation/index.html` of a model.
-pub fn documentation_html<M: Fmi2Model>() -> String {
+pub fn documentation_html<M: FmuModel>() -> String {
     model_description::documentation_html(M::info(), M::variables())
 }
 
 /// Writes the non-binary files of an FMU into `dir`: `modelDescription.xml` and
 /// `documentation/index.html`.
-pub fn write_fmu_files<M: Fmi2Model>(dir: &std::path::Path) -> std::io::Result<()> {
+pub fn write_fmu_files<M: FmuModel>(dir: &std::path::Path) -> std::io::Result<()> {
     let xml = model_description_xml::<M>().map_err(std::io::Error::other)?;
     std::fs::create_dir_all(dir.join("documentation"))?;
     std::fs::write(dir.join("modelDescription.xml"), xml)?;
@@ -277,7 +277,7 @@ pub fn write_fmu_files<M: Fmi2Model>(dir: &std::path::Path) -> std::io::Result<(
 /// Compares the committed copy of a model's `modelDescription.xml` with the one its
 /// table generates now. With the environment variable `UPDATE_MODEL_DESCRIPTION` set,
 /// it rewrites the committed copy instead.
-pub fn check_committed_model_description<M: Fmi2Model>(
+pub fn check_committed_model_description<M: FmuModel>(
     committed: &std::path::Path,
 ) -> std::result::Result<(), String> {
     let generated = model_description_xml::<M>().map_err(|e| e.to_string())?;
@@ -304,7 +304,7 @@ pub fn check_committed_model_description<M: Fmi2Model>(
 
 /// The `main` of a model's file-writer binary: `PROGRAM DIR` writes [`write_fmu_files`]
 /// into `DIR`, the FMU packager's staging directory.
-pub fn write_fmu_files_main<M: Fmi2Model>() -> std::process::ExitCode {
+pub fn write_fmu_files_main<M: FmuModel>() -> std::process::ExitCode {
     let mut args = std::env::args_os().skip(1);
     let (Some(dir), None) = (args.next(), args.next()) else {
         eprintln!("usage: {} DIR", M::info().model_identifier);
