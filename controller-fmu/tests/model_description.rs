@@ -2,9 +2,7 @@
 //! GUID is the one the binary accepts.
 
 use controller_fmu::NonlinearController;
-use fmu_export::{
-    FmuModel, check_committed_model_description, model_description_xml, model_guid,
-};
+use fmu_export::{FmuModel, check_committed_model_description, model_description_xml, model_guid};
 use std::path::Path;
 
 #[test]

@@ -17,31 +17,51 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 // The C types, constants and structs are the shared FMI 2.0 vocabulary's.
 pub use fmi2::ffi::*;
 
+/// The importer's logging callback, as either standard passes it.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum LogCallback {
+    /// FMI 2.0's printf-style `logger`, which also gets the instance name.
+    Fmi2(fmi2CallbackLogger),
+    /// FMI 3.0's `logMessage`: the message as it is.
+    Fmi3(fmi3::ffi::fmi3LogMessageCallback),
+}
+
 /// The importer's logger callback with its environment and the instance name.
 #[derive(Debug)]
 pub struct LogSink {
-    callback: fmi2CallbackLogger,
-    environment: fmi2ComponentEnvironment,
-    instance_name: CString,
+    pub(crate) callback: LogCallback,
+    pub(crate) environment: fmi2ComponentEnvironment,
+    pub(crate) instance_name: CString,
 }
 
 impl LogSink {
-    /// Passes one message to the importer. The message is the printf format (the
-    /// standard's logger is variadic), so `%` is escaped as `%%`; NUL bytes, which C
-    /// strings cannot hold, become spaces.
+    /// Passes one message to the importer. FMI 2.0's logger takes a printf format, so
+    /// `%` is escaped as `%%` there; NUL bytes, which C strings cannot hold, become
+    /// spaces.
     pub(crate) fn emit(&self, category: Category, message: &str) {
-        let escaped = message.replace('%', "%%").replace('\0', " ");
-        let text = CString::new(escaped).unwrap_or_default();
-        // SAFETY: the callback and environment come from the importer's
-        // fmi2CallbackFunctions; all strings are valid and NUL-terminated for the call.
+        let text = match self.callback {
+            LogCallback::Fmi2(_) => message.replace('%', "%%").replace('\0', " "),
+            LogCallback::Fmi3(_) => message.replace('\0', " "),
+        };
+        let text = CString::new(text).unwrap_or_default();
+        // SAFETY: the callback and environment come from the importer's instantiate
+        // call; all strings are valid and NUL-terminated for the call.
         unsafe {
-            (self.callback)(
-                self.environment,
-                self.instance_name.as_ptr(),
-                category.status(),
-                category.c_name().as_ptr(),
-                text.as_ptr(),
-            );
+            match self.callback {
+                LogCallback::Fmi2(callback) => callback(
+                    self.environment,
+                    self.instance_name.as_ptr(),
+                    category.status(),
+                    category.c_name().as_ptr(),
+                    text.as_ptr(),
+                ),
+                LogCallback::Fmi3(callback) => callback(
+                    self.environment,
+                    category.status(),
+                    category.c_name().as_ptr(),
+                    text.as_ptr(),
+                ),
+            }
         }
     }
 }
@@ -103,7 +123,7 @@ fn log_failure<M: FmuModel>(instance: &Instance<M>, failure: &Failure) {
 /// # Safety
 /// `c` must be NULL or a pointer returned by [`instantiate`] for the same `M` and not
 /// yet freed.
-unsafe fn call<M: FmuModel>(
+pub(crate) unsafe fn call<M: FmuModel>(
     c: fmi2Component,
     function: Function,
     body: impl FnOnce(&mut Instance<M>) -> crate::Result,
@@ -135,9 +155,10 @@ fn panicked<M: FmuModel>(
 ) -> fmi2Status {
     instance.poison();
     let message = format!(
-        "{}: internal error (a Rust panic, now caught): {}; the instance is unusable until fmi2Reset",
-        function.name(),
-        panic_message(payload)
+        "{}: internal error (a Rust panic, now caught): {}; the instance is unusable until {}",
+        instance.name_of(function),
+        panic_message(payload),
+        instance.name_of(Function::Reset)
     );
     // Logging itself must not unwind either.
     let _ = catch_unwind(AssertUnwindSafe(|| {
@@ -151,10 +172,10 @@ fn panicked<M: FmuModel>(
 /// # Safety
 /// If non-NULL, `ptr` must point to `n` valid elements.
 #[inline(always)]
-unsafe fn in_slice<'a, T>(
+pub(crate) unsafe fn in_slice<'a, T>(
     ptr: *const T,
     n: usize,
-    function: Function,
+    function: &str,
     what: &str,
 ) -> crate::Result<&'a [T]> {
     if n == 0 {
@@ -169,11 +190,8 @@ unsafe fn in_slice<'a, T>(
 
 #[cold]
 #[inline(never)]
-fn null_array(function: Function, what: &str, n: usize) -> Failure {
-    Failure::error(format!(
-        "{}: {what} is NULL but its length is {n}",
-        function.name()
-    ))
+fn null_array(function: &str, what: &str, n: usize) -> Failure {
+    Failure::error(format!("{function}: {what} is NULL but its length is {n}"))
 }
 
 /// Like [`in_slice`], for an output array.
@@ -181,10 +199,10 @@ fn null_array(function: Function, what: &str, n: usize) -> Failure {
 /// # Safety
 /// If non-NULL, `ptr` must point to `n` writable elements.
 #[inline(always)]
-unsafe fn out_slice<'a, T>(
+pub(crate) unsafe fn out_slice<'a, T>(
     ptr: *mut T,
     n: usize,
-    function: Function,
+    function: &str,
     what: &str,
 ) -> crate::Result<&'a mut [T]> {
     if n == 0 {
@@ -201,7 +219,7 @@ unsafe fn out_slice<'a, T>(
 ///
 /// # Safety
 /// If non-NULL, `s` must be a NUL-terminated string.
-unsafe fn c_str<'a>(s: fmi2String) -> Option<&'a str> {
+pub(crate) unsafe fn c_str<'a>(s: fmi2String) -> Option<&'a str> {
     if s.is_null() {
         None
     } else {
@@ -239,7 +257,7 @@ pub unsafe fn instantiate<M: FmuModel>(
         let sink_name = CString::new(name.unwrap_or("")).unwrap_or_default();
         let sink = functions.and_then(|f| {
             f.logger.map(|callback| LogSink {
-                callback,
+                callback: LogCallback::Fmi2(callback),
                 environment: f.component_environment,
                 instance_name: sink_name,
             })
@@ -302,7 +320,7 @@ pub unsafe fn free_instance<M: FmuModel>(c: fmi2Component) {
         let instance = unsafe { Box::from_raw(c as *mut Instance<M>) };
         instance
             .logger()
-            .log_call(|| "fmi2FreeInstance()".to_string());
+            .log_call(|| format!("{}()", instance.name_of(Function::FreeInstance)));
         drop(instance);
     });
 }
@@ -320,7 +338,7 @@ pub unsafe fn set_debug_logging<M: FmuModel>(
     let function = Function::SetDebugLogging;
     unsafe {
         call::<M>(c, function, |instance| {
-            let pointers = in_slice(categories, n_categories, function, "categories")?;
+            let pointers = in_slice(categories, n_categories, function.name(), "categories")?;
             let mut names = Vec::with_capacity(pointers.len());
             for &p in pointers {
                 match c_str(p) {
@@ -372,7 +390,7 @@ macro_rules! simple_calls {
             pub unsafe fn $fn_name<M: FmuModel>(c: fmi2Component) -> fmi2Status {
                 unsafe {
                     call::<M>(c, Function::$function, |instance| {
-                        instance.logger().log_call(|| concat!("fmi2", stringify!($function), "()").to_string());
+                        instance.logger().log_call(|| format!("{}()", instance.name_of(Function::$function)));
                         instance.$method()
                     })
                 }
@@ -444,8 +462,8 @@ pub unsafe fn get_real<M: FmuModel>(
     let function = Function::GetReal;
     unsafe {
         call::<M>(c, function, |instance| {
-            let vrs = in_slice(vr, nvr, function, "vr")?;
-            let values = out_slice(value, nvr, function, "value")?;
+            let vrs = in_slice(vr, nvr, function.name(), "vr")?;
+            let values = out_slice(value, nvr, function.name(), "value")?;
             instance.get_real(vrs, values)
         })
     }
@@ -464,8 +482,8 @@ pub unsafe fn get_integer<M: FmuModel>(
     let function = Function::GetInteger;
     unsafe {
         call::<M>(c, function, |instance| {
-            let vrs = in_slice(vr, nvr, function, "vr")?;
-            let values = out_slice(value, nvr, function, "value")?;
+            let vrs = in_slice(vr, nvr, function.name(), "vr")?;
+            let values = out_slice(value, nvr, function.name(), "value")?;
             instance.get_integer(vrs, values)
         })
     }
@@ -484,8 +502,8 @@ pub unsafe fn get_boolean<M: FmuModel>(
     let function = Function::GetBoolean;
     unsafe {
         call::<M>(c, function, |instance| {
-            let vrs = in_slice(vr, nvr, function, "vr")?;
-            let values = out_slice(value, nvr, function, "value")?;
+            let vrs = in_slice(vr, nvr, function.name(), "vr")?;
+            let values = out_slice(value, nvr, function.name(), "value")?;
             let mut flags = vec![false; nvr];
             let result = instance.get_boolean(vrs, &mut flags)?;
             for (out, flag) in values.iter_mut().zip(flags) {
@@ -509,8 +527,8 @@ pub unsafe fn get_string<M: FmuModel>(
     let function = Function::GetString;
     unsafe {
         call::<M>(c, function, |instance| {
-            let vrs = in_slice(vr, nvr, function, "vr")?;
-            out_slice(value, nvr, function, "value")?;
+            let vrs = in_slice(vr, nvr, function.name(), "vr")?;
+            out_slice(value, nvr, function.name(), "value")?;
             instance.no_strings(vrs, function)
         })
     }
@@ -529,8 +547,8 @@ pub unsafe fn set_real<M: FmuModel>(
     let function = Function::SetReal;
     unsafe {
         call::<M>(c, function, |instance| {
-            let vrs = in_slice(vr, nvr, function, "vr")?;
-            let values = in_slice(value, nvr, function, "value")?;
+            let vrs = in_slice(vr, nvr, function.name(), "vr")?;
+            let values = in_slice(value, nvr, function.name(), "value")?;
             instance
                 .logger()
                 .log_call(|| format!("fmi2SetReal(vr={vrs:?}, value={values:?})"));
@@ -552,8 +570,8 @@ pub unsafe fn set_integer<M: FmuModel>(
     let function = Function::SetInteger;
     unsafe {
         call::<M>(c, function, |instance| {
-            let vrs = in_slice(vr, nvr, function, "vr")?;
-            let values = in_slice(value, nvr, function, "value")?;
+            let vrs = in_slice(vr, nvr, function.name(), "vr")?;
+            let values = in_slice(value, nvr, function.name(), "value")?;
             instance
                 .logger()
                 .log_call(|| format!("fmi2SetInteger(vr={vrs:?}, value={values:?})"));
@@ -575,8 +593,8 @@ pub unsafe fn set_boolean<M: FmuModel>(
     let function = Function::SetBoolean;
     unsafe {
         call::<M>(c, function, |instance| {
-            let vrs = in_slice(vr, nvr, function, "vr")?;
-            let values = in_slice(value, nvr, function, "value")?;
+            let vrs = in_slice(vr, nvr, function.name(), "vr")?;
+            let values = in_slice(value, nvr, function.name(), "value")?;
             instance
                 .logger()
                 .log_call(|| format!("fmi2SetBoolean(vr={vrs:?}, value={values:?})"));
@@ -599,8 +617,8 @@ pub unsafe fn set_string<M: FmuModel>(
     let function = Function::SetString;
     unsafe {
         call::<M>(c, function, |instance| {
-            let vrs = in_slice(vr, nvr, function, "vr")?;
-            in_slice(value, nvr, function, "value")?;
+            let vrs = in_slice(vr, nvr, function.name(), "vr")?;
+            in_slice(value, nvr, function.name(), "value")?;
             instance.no_strings(vrs, function)
         })
     }
@@ -637,12 +655,9 @@ fn status_kind(function: Function, raw: fmi2StatusKind) -> crate::Result<StatusK
 ///
 /// # Safety
 /// If non-NULL, `ptr` must be writable.
-unsafe fn write_out<T>(ptr: *mut T, value: T, function: Function) -> crate::Result {
+pub(crate) unsafe fn write_out<T>(ptr: *mut T, value: T, function: &str) -> crate::Result {
     if ptr.is_null() {
-        return Err(Failure::error(format!(
-            "{}: value is NULL",
-            function.name()
-        )));
+        return Err(Failure::error(format!("{function}: value is NULL")));
     }
     // SAFETY: non-NULL and writable per the FMI contract.
     unsafe { ptr.write(value) };
@@ -703,7 +718,7 @@ pub unsafe fn get_real_status<M: FmuModel>(
             instance.require_co_simulation(function)?;
             let kind = status_kind(function, kind)?;
             let v = instance.real_status(kind)?;
-            write_out(value, v, function)
+            write_out(value, v, function.name())
         })
     }
 }
@@ -735,7 +750,11 @@ pub unsafe fn get_boolean_status<M: FmuModel>(
             instance.require_co_simulation(function)?;
             let kind = status_kind(function, kind)?;
             let v = instance.boolean_status(kind)?;
-            write_out(value, if v { FMI2_TRUE } else { FMI2_FALSE }, function)
+            write_out(
+                value,
+                if v { FMI2_TRUE } else { FMI2_FALSE },
+                function.name(),
+            )
         })
     }
 }
@@ -753,7 +772,7 @@ pub unsafe fn get_string_status<M: FmuModel>(
 }
 
 /// What an `fmi2FMUstate` points to: a tagged box of serialized state bytes.
-struct StateHandle {
+pub(crate) struct StateHandle {
     magic: u64,
     bytes: Vec<u8>,
 }
@@ -765,25 +784,21 @@ const STATE_HANDLE_MAGIC: u64 = u64::from_le_bytes(*b"FMI2STAT");
 /// # Safety
 /// `state` must be NULL or a pointer this library returned from `fmi2GetFMUstate` or
 /// `fmi2DeSerializeFMUstate` and has not freed.
-unsafe fn state_handle<'a>(
+pub(crate) unsafe fn state_handle<'a>(
     state: fmi2FMUstate,
-    function: Function,
+    function: &str,
 ) -> crate::Result<&'a mut StateHandle> {
     // SAFETY: per the contract above.
     match unsafe { (state as *mut StateHandle).as_mut() } {
-        None => Err(Failure::error(format!(
-            "{}: FMUstate is NULL",
-            function.name()
-        ))),
+        None => Err(Failure::error(format!("{function}: FMUstate is NULL"))),
         Some(handle) if handle.magic == STATE_HANDLE_MAGIC => Ok(handle),
         Some(_) => Err(Failure::error(format!(
-            "{}: FMUstate was not created by this FMU (or was already freed)",
-            function.name()
+            "{function}: FMUstate was not created by this FMU (or was already freed)"
         ))),
     }
 }
 
-fn new_state_handle(bytes: Vec<u8>) -> fmi2FMUstate {
+pub(crate) fn new_state_handle(bytes: Vec<u8>) -> fmi2FMUstate {
     Box::into_raw(Box::new(StateHandle {
         magic: STATE_HANDLE_MAGIC,
         bytes,
@@ -794,21 +809,21 @@ fn new_state_handle(bytes: Vec<u8>) -> fmi2FMUstate {
 ///
 /// # Safety
 /// Arguments as the FMI 2.0 standard defines them.
-pub unsafe fn get_fmu_state<M: FmuModel>(
-    c: fmi2Component,
-    state: *mut fmi2FMUstate,
-) -> fmi2Status {
+pub unsafe fn get_fmu_state<M: FmuModel>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
     let function = Function::GetFmuState;
     unsafe {
         call::<M>(c, function, |instance| {
             if state.is_null() {
-                return Err(Failure::error("fmi2GetFMUstate: FMUstate is NULL"));
+                return Err(Failure::error(format!(
+                    "{}: FMUstate is NULL",
+                    instance.name_of(function)
+                )));
             }
             let bytes = instance.save_state();
             if (*state).is_null() {
                 *state = new_state_handle(bytes);
             } else {
-                state_handle(*state, function)?.bytes = bytes;
+                state_handle(*state, instance.name_of(function))?.bytes = bytes;
             }
             Ok(Success::Ok)
         })
@@ -823,7 +838,7 @@ pub unsafe fn set_fmu_state<M: FmuModel>(c: fmi2Component, state: fmi2FMUstate) 
     let function = Function::SetFmuState;
     unsafe {
         call::<M>(c, function, |instance| {
-            let handle = state_handle(state, function)?;
+            let handle = state_handle(state, instance.name_of(function))?;
             instance.restore_state(&handle.bytes, function)
         })
     }
@@ -839,11 +854,11 @@ pub unsafe fn free_fmu_state<M: FmuModel>(
 ) -> fmi2Status {
     let function = Function::FreeFmuState;
     unsafe {
-        call::<M>(c, function, |_| {
+        call::<M>(c, function, |instance| {
             if state.is_null() || (*state).is_null() {
                 return Ok(Success::Ok);
             }
-            let handle = state_handle(*state, function)?;
+            let handle = state_handle(*state, instance.name_of(function))?;
             handle.magic = 0;
             drop(Box::from_raw(handle as *mut StateHandle));
             *state = std::ptr::null_mut();
@@ -863,9 +878,10 @@ pub unsafe fn serialized_fmu_state_size<M: FmuModel>(
 ) -> fmi2Status {
     let function = Function::SerializedFmuStateSize;
     unsafe {
-        call::<M>(c, function, |_| {
-            let len = state_handle(state, function)?.bytes.len();
-            write_out(size, len, function)
+        call::<M>(c, function, |instance| {
+            let name = instance.name_of(function);
+            let len = state_handle(state, name)?.bytes.len();
+            write_out(size, len, name)
         })
     }
 }
@@ -882,15 +898,17 @@ pub unsafe fn serialize_fmu_state<M: FmuModel>(
 ) -> fmi2Status {
     let function = Function::SerializeFmuState;
     unsafe {
-        call::<M>(c, function, |_| {
-            let handle = state_handle(state, function)?;
+        call::<M>(c, function, |instance| {
+            let name = instance.name_of(function);
+            let handle = state_handle(state, name)?;
             if size != handle.bytes.len() {
                 return Err(Failure::error(format!(
-                    "fmi2SerializeFMUstate: size is {size}, but the state needs exactly {} bytes (fmi2SerializedFMUstateSize)",
-                    handle.bytes.len()
+                    "{name}: size is {size}, but the state needs exactly {} bytes ({})",
+                    handle.bytes.len(),
+                    instance.name_of(Function::SerializedFmuStateSize)
                 )));
             }
-            let out = out_slice(bytes as *mut u8, size, function, "serializedState")?;
+            let out = out_slice(bytes as *mut u8, size, name, "serializedState")?;
             out.copy_from_slice(&handle.bytes);
             Ok(Success::Ok)
         })
@@ -910,18 +928,23 @@ pub unsafe fn deserialize_fmu_state<M: FmuModel>(
 ) -> fmi2Status {
     let function = Function::DeSerializeFmuState;
     unsafe {
-        call::<M>(c, function, |_| {
+        call::<M>(c, function, |instance| {
+            let name = instance.name_of(function);
             if state.is_null() {
-                return Err(Failure::error("fmi2DeSerializeFMUstate: FMUstate is NULL"));
+                return Err(Failure::error(format!("{name}: FMUstate is NULL")));
             }
-            let data = in_slice(bytes as *const u8, size, function, "serializedState")?;
-            crate::snapshot::Snapshot::from_bytes(data, crate::model_guid::<M>())
-                .map_err(|e| Failure::error(format!("fmi2DeSerializeFMUstate: {e}")))?;
+            let data = in_slice(bytes as *const u8, size, name, "serializedState")?;
+            crate::snapshot::Snapshot::from_bytes(
+                data,
+                crate::model_guid::<M>(),
+                instance.standard(),
+            )
+            .map_err(|e| Failure::error(format!("{name}: {e}")))?;
             if (*state).is_null() {
                 *state = new_state_handle(data.to_vec());
             } else {
                 // Reuse a state the importer passes back in, as fmi2GetFMUstate does.
-                state_handle(*state, function)?.bytes = data.to_vec();
+                state_handle(*state, name)?.bytes = data.to_vec();
             }
             Ok(Success::Ok)
         })
@@ -944,10 +967,10 @@ pub unsafe fn get_directional_derivative<M: FmuModel>(
     let function = Function::GetDirectionalDerivative;
     unsafe {
         call::<M>(c, function, |instance| {
-            let unknowns = in_slice(unknowns, n_unknowns, function, "vUnknown_ref")?;
-            let knowns = in_slice(knowns, n_knowns, function, "vKnown_ref")?;
-            let dv_known = in_slice(dv_known, n_knowns, function, "dvKnown")?;
-            let dv_unknown = out_slice(dv_unknown, n_unknowns, function, "dvUnknown")?;
+            let unknowns = in_slice(unknowns, n_unknowns, function.name(), "vUnknown_ref")?;
+            let knowns = in_slice(knowns, n_knowns, function.name(), "vKnown_ref")?;
+            let dv_known = in_slice(dv_known, n_knowns, function.name(), "dvKnown")?;
+            let dv_unknown = out_slice(dv_unknown, n_unknowns, function.name(), "dvUnknown")?;
             instance.directional_derivative(unknowns, knowns, dv_known, dv_unknown)
         })
     }
@@ -973,7 +996,7 @@ pub unsafe fn set_continuous_states<M: FmuModel>(
     let function = Function::SetContinuousStates;
     unsafe {
         call::<M>(c, function, |instance| {
-            let x = in_slice(x, nx, function, "x")?;
+            let x = in_slice(x, nx, instance.name_of(function), "x")?;
             instance.set_continuous_states(x)
         })
     }
@@ -991,7 +1014,7 @@ pub unsafe fn get_state_vector<M: FmuModel>(
 ) -> fmi2Status {
     unsafe {
         call::<M>(c, function, |instance| {
-            let out = out_slice(values, n, function, "the value array")?;
+            let out = out_slice(values, n, instance.name_of(function), "the value array")?;
             instance.state_vector(function, out)
         })
     }

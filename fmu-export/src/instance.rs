@@ -5,7 +5,7 @@
 
 use crate::logging::{Category, Logger};
 use crate::snapshot::{Snapshot, StoredValue};
-use crate::state::{Function, ModelState};
+use crate::state::{Function, ModelState, Standard};
 use crate::{Failure, FailureStatus, FmuModel, Result, StepError, Success};
 use model_description::{Causality, Kind, ScalarVariable, VarType, Variability, format_real};
 
@@ -50,6 +50,7 @@ impl StatusKind {
 /// An instance of model `M`.
 pub struct Instance<M: FmuModel> {
     name: String,
+    standard: Standard,
     kind: FmuKind,
     logger: Logger,
     state: ModelState,
@@ -66,8 +67,19 @@ const TIME_TOLERANCE: f64 = 1e-9;
 impl<M: FmuModel> Instance<M> {
     /// A new instance in state `Instantiated`, with every start value applied.
     pub fn new(name: impl Into<String>, kind: FmuKind, logger: Logger) -> Self {
+        Self::for_standard(Standard::Fmi2, name, kind, logger)
+    }
+
+    /// A new instance created through `standard`'s API.
+    pub fn for_standard(
+        standard: Standard,
+        name: impl Into<String>,
+        kind: FmuKind,
+        logger: Logger,
+    ) -> Self {
         Instance {
             name: name.into(),
+            standard,
             kind,
             logger,
             state: ModelState::Instantiated,
@@ -84,6 +96,26 @@ impl<M: FmuModel> Instance<M> {
         &self.name
     }
 
+    /// The standard the instance was created through.
+    pub fn standard(&self) -> Standard {
+        self.standard
+    }
+
+    /// The C name of `function` in the instance's standard, for messages.
+    #[inline]
+    pub fn name_of(&self, function: Function) -> &'static str {
+        function.name_in(self.standard)
+    }
+
+    /// The name of a variable type in the instance's standard (`Real` or `Float64`).
+    pub fn type_name(&self, ty: VarType) -> &'static str {
+        match (self.standard, ty) {
+            (Standard::Fmi3, VarType::Real) => "Float64",
+            (Standard::Fmi3, VarType::Integer) => "Int32",
+            _ => ty.as_str(),
+        }
+    }
+
     /// The state machine's current state.
     pub fn state(&self) -> ModelState {
         self.state
@@ -92,6 +124,16 @@ impl<M: FmuModel> Instance<M> {
     /// The simulation time \[s\]: the end of the last completed step.
     pub fn time(&self) -> f64 {
         self.time
+    }
+
+    /// The end of the last successful step \[s\] (Co-Simulation).
+    pub fn last_successful_time(&self) -> f64 {
+        self.last_successful_time
+    }
+
+    /// Whether the model asked to end the simulation (a discarded step).
+    pub fn terminated_by_model(&self) -> bool {
+        self.terminated_by_model
     }
 
     /// The model, for reading.
@@ -113,13 +155,16 @@ impl<M: FmuModel> Instance<M> {
     /// Checks that `function` may be called in the current state.
     #[inline(always)]
     pub fn check_state(&self, function: Function) -> Result<()> {
-        if function.allowed_in().contains(self.state) {
+        if function
+            .allowed_in_standard(self.standard)
+            .contains(self.state)
+        {
             Ok(())
         } else {
             Err(Failure::error(format!(
                 "{}: illegal call sequence: not allowed in state {}",
-                function.name(),
-                self.state.name()
+                self.name_of(function),
+                self.state.name_in(self.standard)
             )))
         }
     }
@@ -135,9 +180,9 @@ impl<M: FmuModel> Instance<M> {
 
     /// `fmi2SetDebugLogging`.
     pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Result {
-        self.logger
-            .set_debug_logging(on, categories)
-            .map_err(|e| Failure::error(format!("fmi2SetDebugLogging: {e}")))?;
+        self.logger.set_debug_logging(on, categories).map_err(|e| {
+            Failure::error(format!("{}: {e}", self.name_of(Function::SetDebugLogging)))
+        })?;
         Ok(Success::Ok)
     }
 
@@ -145,14 +190,16 @@ impl<M: FmuModel> Instance<M> {
     pub fn setup_experiment(&mut self, start_time: f64, stop_time: Option<f64>) -> Result {
         if !start_time.is_finite() {
             return Err(Failure::error(format!(
-                "fmi2SetupExperiment: startTime must be finite, got {start_time}"
+                "{}: startTime must be finite, got {start_time}",
+                self.name_of(Function::SetupExperiment)
             )));
         }
         if let Some(stop) = stop_time
             && (stop.is_nan() || stop < start_time)
         {
             return Err(Failure::error(format!(
-                "fmi2SetupExperiment: stopTime {stop} is before startTime {start_time}"
+                "{}: stopTime {stop} is before startTime {start_time}",
+                self.name_of(Function::SetupExperiment)
             )));
         }
         self.time = start_time;
@@ -169,9 +216,12 @@ impl<M: FmuModel> Instance<M> {
 
     /// `fmi2ExitInitializationMode`: the model checks its parameters.
     pub fn exit_initialization_mode(&mut self) -> Result {
-        self.model
-            .exit_initialization()
-            .map_err(|e| Failure::error(format!("fmi2ExitInitializationMode: {e}")))?;
+        self.model.exit_initialization().map_err(|e| {
+            Failure::error(format!(
+                "{}: {e}",
+                self.name_of(Function::ExitInitializationMode)
+            ))
+        })?;
         self.state = match self.kind {
             FmuKind::CoSimulation => ModelState::StepComplete,
             FmuKind::ModelExchange => ModelState::EventMode,
@@ -208,7 +258,7 @@ impl<M: FmuModel> Instance<M> {
         let var = variables.get(vr as usize).ok_or_else(|| {
             Failure::error(format!(
                 "{}: unknown value reference {vr} (the model has {} variables, 0 to {})",
-                function.name(),
+                self.name_of(function),
                 variables.len(),
                 variables.len().saturating_sub(1)
             ))
@@ -217,12 +267,12 @@ impl<M: FmuModel> Instance<M> {
         if actual != expected {
             return Err(Failure::error(format!(
                 "{}: value reference {vr} ({}) is {} {}, not {} {}",
-                function.name(),
+                self.name_of(function),
                 var.name,
-                article(actual.as_str()),
-                actual.as_str(),
-                article(expected.as_str()),
-                expected.as_str()
+                article(self.type_name(actual)),
+                self.type_name(actual),
+                article(self.type_name(expected)),
+                self.type_name(expected)
             )));
         }
         Ok(var)
@@ -234,7 +284,7 @@ impl<M: FmuModel> Instance<M> {
         let refuse = |why: &str| {
             Err(Failure::error(format!(
                 "{}: cannot set {} (value reference {vr}): {why}",
-                function.name(),
+                self.name_of(function),
                 var.name
             )))
         };
@@ -255,9 +305,10 @@ impl<M: FmuModel> Instance<M> {
         match (var.causality, var.variability) {
             (Causality::Input, _) => Ok(()),
             (Causality::Parameter, Variability::Tunable) => Ok(()),
-            (Causality::Parameter, Variability::Fixed) => refuse(
-                "it is a fixed parameter, which can only be set before fmi2ExitInitializationMode",
-            ),
+            (Causality::Parameter, Variability::Fixed) => refuse(&format!(
+                "it is a fixed parameter, which can only be set before {}",
+                self.name_of(Function::ExitInitializationMode)
+            )),
             _ => refuse(&format!("not settable in state {}", self.state.name())),
         }
     }
@@ -285,7 +336,7 @@ impl<M: FmuModel> Instance<M> {
             Err(failure) => failure,
             Ok(()) => Failure::error(format!(
                 "{}: value reference {vr} cannot be set",
-                function.name()
+                self.name_of(function)
             )),
         }
     }
@@ -303,7 +354,12 @@ impl<M: FmuModel> Instance<M> {
             };
             let v = (real.get)(&self.model);
             if !v.is_finite() {
-                return Err(non_finite_output(vr, variables[vr as usize].name, v));
+                return Err(non_finite_output(
+                    self.name_of(Function::GetReal),
+                    vr,
+                    variables[vr as usize].name,
+                    v,
+                ));
             }
             *out = v;
         }
@@ -318,7 +374,7 @@ impl<M: FmuModel> Instance<M> {
             Err(failure) => failure,
             Ok(var) => Failure::error(format!(
                 "{}: value reference {vr} ({}) cannot be read",
-                function.name(),
+                self.name_of(function),
                 var.name
             )),
         }
@@ -350,18 +406,29 @@ impl<M: FmuModel> Instance<M> {
 
     /// `fmi2GetString`: the models have no String variables, so any value reference is unknown.
     pub fn no_strings(&self, vrs: &[u32], function: Function) -> Result {
+        self.no_values(vrs, function, "String")
+    }
+
+    /// A getter or setter of a type the model has no variable of (`String`, and in
+    /// FMI 3.0 `Float32`, `Int8`, …): refuses the first value reference, naming its
+    /// real type; an empty list is fine.
+    pub fn no_values(&self, vrs: &[u32], function: Function, type_name: &str) -> Result {
         match vrs.first() {
             None => Ok(Success::Ok),
             Some(&vr) => match M::variables().get(vr as usize) {
-                Some(var) => Err(Failure::error(format!(
-                    "{}: value reference {vr} ({}) is a {}, not a String",
-                    function.name(),
-                    var.name,
-                    var.kind.var_type().as_str()
-                ))),
+                Some(var) => {
+                    let actual = self.type_name(var.kind.var_type());
+                    Err(Failure::error(format!(
+                        "{}: value reference {vr} ({}) is {} {actual}, not {} {type_name}",
+                        self.name_of(function),
+                        var.name,
+                        article(actual),
+                        article(type_name)
+                    )))
+                }
                 None => Err(Failure::error(format!(
                     "{}: unknown value reference {vr}",
-                    function.name()
+                    self.name_of(function)
                 ))),
             },
         }
@@ -407,6 +474,7 @@ impl<M: FmuModel> Instance<M> {
     /// `fmi2SetReal`. All values are checked before any is applied.
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result {
         let function = Function::SetReal;
+        let name = self.name_of(function);
         self.set_all(
             function,
             VarType::Real,
@@ -418,11 +486,11 @@ impl<M: FmuModel> Instance<M> {
                 };
                 if !v.is_finite() {
                     return Err(Failure::error(format!(
-                        "fmi2SetReal: {} (value reference {vr}) must be finite, got {v}",
+                        "{name}: {} (value reference {vr}) must be finite, got {v}",
                         var.name
                     )));
                 }
-                check_range(function, var.name, vr, v, real.min, real.max, format_real)
+                check_range(name, var.name, vr, v, real.min, real.max, format_real)
             },
             |var| match &var.kind {
                 Kind::Real(real) => real.set,
@@ -434,6 +502,7 @@ impl<M: FmuModel> Instance<M> {
     /// `fmi2SetInteger`. All values are checked before any is applied.
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result {
         let function = Function::SetInteger;
+        let name = self.name_of(function);
         self.set_all(
             function,
             VarType::Integer,
@@ -443,9 +512,7 @@ impl<M: FmuModel> Instance<M> {
                 let Kind::Integer(int) = &var.kind else {
                     unreachable!("the type was checked")
                 };
-                check_range(function, var.name, vr, v, int.min, int.max, |x| {
-                    x.to_string()
-                })
+                check_range(name, var.name, vr, v, int.min, int.max, |x| x.to_string())
             },
             |var| match &var.kind {
                 Kind::Integer(int) => int.set,
@@ -475,19 +542,28 @@ impl<M: FmuModel> Instance<M> {
         // communication point costs a few instructions; the messages are built off
         // this path.
         if !((h > 0.0) & (h <= f64::MAX) & (t.abs() <= f64::MAX)) {
-            return Err(step_arguments_failure(t, h));
+            return Err(step_arguments_failure(self.name_of(Function::DoStep), t, h));
         }
         // Both are finite here, so a plain comparison is the maximum.
         let larger = if t.abs() > h { t.abs() } else { h };
         let scale = if larger > 1.0 { larger } else { 1.0 };
         let tolerance = TIME_TOLERANCE * scale;
         if (t - self.time).abs() > tolerance {
-            return Err(step_time_failure(t, self.time));
+            return Err(step_time_failure(
+                self.name_of(Function::DoStep),
+                t,
+                self.time,
+            ));
         }
         if let Some(stop) = self.stop_time
             && t + h > stop + tolerance
         {
-            return Err(step_stop_failure(t + h, stop));
+            return Err(step_stop_failure(
+                self.name_of(Function::DoStep),
+                t + h,
+                stop,
+                self.name_of(Function::SetupExperiment),
+            ));
         }
         match self.model.do_step(t, h) {
             Ok(()) => {
@@ -495,13 +571,17 @@ impl<M: FmuModel> Instance<M> {
                 self.last_successful_time = self.time;
                 Ok(Success::Ok)
             }
-            Err(StepError::Error(message)) => Err(Failure::error(format!("fmi2DoStep: {message}"))),
+            Err(StepError::Error(message)) => Err(Failure::error(format!(
+                "{}: {message}",
+                self.name_of(Function::DoStep)
+            ))),
             Err(StepError::Discard(message)) => {
                 self.state = ModelState::StepFailed;
                 self.terminated_by_model = true;
                 self.last_successful_time = t;
                 Err(Failure::discard(format!(
-                    "fmi2DoStep: step from t={t} s failed: {message}"
+                    "{}: step from t={t} s failed: {message}",
+                    self.name_of(Function::DoStep)
                 )))
             }
         }
@@ -539,7 +619,7 @@ impl<M: FmuModel> Instance<M> {
         } else {
             Err(Failure::error(format!(
                 "{}: illegal call sequence: a Co-Simulation function, but this instance was created for Model Exchange",
-                function.name()
+                self.name_of(function)
             )))
         }
     }
@@ -570,6 +650,7 @@ impl<M: FmuModel> Instance<M> {
             })
             .collect();
         Snapshot {
+            standard: self.standard,
             guid: crate::model_guid::<M>().to_string(),
             model_identifier: M::info().model_identifier.to_string(),
             state: self.state,
@@ -586,8 +667,10 @@ impl<M: FmuModel> Instance<M> {
     /// `fmi2SetFMUstate`: restores what [`save_state`](Self::save_state) wrote. The
     /// bytes are checked completely before anything changes.
     pub fn restore_state(&mut self, bytes: &[u8], function: Function) -> Result {
-        let fail = |why: String| Failure::error(format!("{}: {why}", function.name()));
-        let snapshot = Snapshot::from_bytes(bytes, crate::model_guid::<M>()).map_err(fail)?;
+        let name = self.name_of(function);
+        let fail = |why: String| Failure::error(format!("{name}: {why}"));
+        let snapshot =
+            Snapshot::from_bytes(bytes, crate::model_guid::<M>(), self.standard).map_err(fail)?;
         let settable: Vec<(u32, &ScalarVariable<M>)> = M::variables()
             .iter()
             .enumerate()
@@ -609,12 +692,12 @@ impl<M: FmuModel> Instance<M> {
                 |e: Failure| fail(format!("the stored value is invalid: {}", e.message));
             match (&var.kind, *value) {
                 (Kind::Real(r), StoredValue::Real(x)) if x.is_finite() => {
-                    check_range(function, var.name, vr, x, r.min, r.max, format_real)
+                    check_range(name, var.name, vr, x, r.min, r.max, format_real)
                         .map_err(out_of_range)?;
                     (r.set.expect("settable"))(&mut model, x)
                 }
                 (Kind::Integer(i), StoredValue::Integer(x)) => {
-                    check_range(function, var.name, vr, x, i.min, i.max, |x| x.to_string())
+                    check_range(name, var.name, vr, x, i.min, i.max, |x| x.to_string())
                         .map_err(out_of_range)?;
                     (i.set.expect("settable"))(&mut model, x)
                 }
@@ -625,7 +708,7 @@ impl<M: FmuModel> Instance<M> {
                     return Err(fail(format!(
                         "the stored value of {} does not fit its type {}",
                         var.name,
-                        var.kind.var_type().as_str()
+                        self.type_name(var.kind.var_type())
                     )));
                 }
             }
@@ -646,7 +729,7 @@ impl<M: FmuModel> Instance<M> {
         if !kind_state_ok {
             return Err(fail(format!(
                 "the state was saved in state {}, which a {:?} instance cannot be in",
-                snapshot.state.name(),
+                snapshot.state.name_in(self.standard),
                 self.kind
             )));
         }
@@ -669,45 +752,95 @@ impl<M: FmuModel> Instance<M> {
         dv_unknown: &mut [f64],
     ) -> Result {
         let function = Function::GetDirectionalDerivative;
-        for &vr in unknowns.iter().chain(knowns) {
-            self.variable(vr, VarType::Real, function)?;
-        }
-        if let Some(v) = dv_known.iter().find(|v| !v.is_finite()) {
-            return Err(Failure::error(format!(
-                "fmi2GetDirectionalDerivative: dvKnown must be finite, got {v}"
-            )));
-        }
-        let name = |vr: u32| M::variables()[vr as usize].name;
+        self.check_partials(function, unknowns, knowns, dv_known)?;
         for (i, &unknown) in unknowns.iter().enumerate() {
             let mut sum = 0.0;
             for (&known, &dv) in knowns.iter().zip(dv_known) {
-                let partial = self.model.partial_derivative(unknown, known).ok_or_else(|| {
-                    Failure::error(format!(
-                        "fmi2GetDirectionalDerivative: the derivative of {} with respect to {} is not provided (unknowns are outputs and state derivatives, knowns are inputs and states)",
-                        name(unknown),
-                        name(known)
-                    ))
-                })?;
-                sum += partial * dv;
+                sum += self.partial(function, unknown, known)? * dv;
             }
-            if !sum.is_finite() {
-                return Err(Failure::error(format!(
-                    "fmi2GetDirectionalDerivative: the derivative of {} is not finite at this point",
-                    name(unknown)
-                )));
-            }
-            dv_unknown[i] = sum;
+            dv_unknown[i] = self.finite_sensitivity(function, unknown, sum)?;
         }
         Ok(Success::Ok)
     }
 
-    fn require_model_exchange(&self, function: Function) -> Result<()> {
+    /// `fmi3GetAdjointDerivative`: `sensitivity = seedᵀ J`, one value per known, for the
+    /// same Jacobian as [`directional_derivative`](Self::directional_derivative).
+    pub fn adjoint_derivative(
+        &self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        sensitivity: &mut [f64],
+    ) -> Result {
+        let function = Function::GetAdjointDerivative;
+        self.check_partials(function, unknowns, knowns, seed)?;
+        for (j, &known) in knowns.iter().enumerate() {
+            let mut sum = 0.0;
+            for (&unknown, &s) in unknowns.iter().zip(seed) {
+                sum += s * self.partial(function, unknown, known)?;
+            }
+            sensitivity[j] = self.finite_sensitivity(function, known, sum)?;
+        }
+        Ok(Success::Ok)
+    }
+
+    /// The value references are Reals and the seed is finite.
+    fn check_partials(
+        &self,
+        function: Function,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+    ) -> Result<()> {
+        for &vr in unknowns.iter().chain(knowns) {
+            self.variable(vr, VarType::Real, function)?;
+        }
+        if let Some(v) = seed.iter().find(|v| !v.is_finite()) {
+            return Err(Failure::error(format!(
+                "{}: {} must be finite, got {v}",
+                self.name_of(function),
+                if self.standard == Standard::Fmi3 {
+                    "the seed"
+                } else {
+                    "dvKnown"
+                }
+            )));
+        }
+        Ok(())
+    }
+
+    /// One Jacobian entry, or why the model does not provide it.
+    fn partial(&self, function: Function, unknown: u32, known: u32) -> Result<f64> {
+        let name = |vr: u32| M::variables()[vr as usize].name;
+        self.model.partial_derivative(unknown, known).ok_or_else(|| {
+            Failure::error(format!(
+                "{}: the derivative of {} with respect to {} is not provided (unknowns are outputs and state derivatives, knowns are inputs and states)",
+                self.name_of(function),
+                name(unknown),
+                name(known)
+            ))
+        })
+    }
+
+    fn finite_sensitivity(&self, function: Function, vr: u32, sum: f64) -> Result<f64> {
+        if sum.is_finite() {
+            Ok(sum)
+        } else {
+            Err(Failure::error(format!(
+                "{}: the derivative of {} is not finite at this point",
+                self.name_of(function),
+                M::variables()[vr as usize].name
+            )))
+        }
+    }
+
+    pub(crate) fn require_model_exchange(&self, function: Function) -> Result<()> {
         if self.kind == FmuKind::ModelExchange {
             Ok(())
         } else {
             Err(Failure::error(format!(
                 "{}: a Model Exchange function, but this instance was created for Co-Simulation",
-                function.name()
+                self.name_of(function)
             )))
         }
     }
@@ -719,7 +852,7 @@ impl<M: FmuModel> Instance<M> {
         } else {
             Err(Failure::error(format!(
                 "{}: nx is {n}, but the model has {} continuous states",
-                function.name(),
+                self.name_of(function),
                 M::state_count()
             )))
         }
@@ -730,7 +863,8 @@ impl<M: FmuModel> Instance<M> {
         self.require_model_exchange(Function::SetTime)?;
         if !t.is_finite() {
             return Err(Failure::error(format!(
-                "fmi2SetTime: time must be finite, got {t}"
+                "{}: time must be finite, got {t}",
+                self.name_of(Function::SetTime)
             )));
         }
         self.time = t;
@@ -743,7 +877,8 @@ impl<M: FmuModel> Instance<M> {
         self.check_state_vector_length(function, x.len())?;
         if let Some((i, v)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             return Err(Failure::error(format!(
-                "fmi2SetContinuousStates: x[{i}] must be finite, got {v}"
+                "{}: x[{i}] must be finite, got {v}",
+                self.name_of(function)
             )));
         }
         self.model.set_continuous_states(x);
@@ -761,7 +896,7 @@ impl<M: FmuModel> Instance<M> {
         if let Some((i, v)) = out.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             return Err(Failure::error(format!(
                 "{}: element {i} is not finite ({v})",
-                function.name()
+                self.name_of(function)
             )));
         }
         Ok(Success::Ok)
@@ -774,7 +909,13 @@ impl<M: FmuModel> Instance<M> {
             Ok(Success::Ok)
         } else {
             Err(Failure::error(format!(
-                "fmi2GetEventIndicators: ni is {n}, but the model has no event indicators"
+                "{}: {} is {n}, but the model has no event indicators",
+                self.name_of(Function::GetEventIndicators),
+                if self.standard == Standard::Fmi3 {
+                    "nEventIndicators"
+                } else {
+                    "ni"
+                }
             )))
         }
     }
@@ -824,9 +965,9 @@ fn article(word: &str) -> &'static str {
 
 #[cold]
 #[inline(never)]
-fn non_finite_output(vr: u32, name: &str, v: f64) -> Failure {
+fn non_finite_output(function: &str, vr: u32, name: &str, v: f64) -> Failure {
     Failure::error(format!(
-        "fmi2GetReal: {name} (value reference {vr}) is not finite ({v})"
+        "{function}: {name} (value reference {vr}) is not finite ({v})"
     ))
 }
 
@@ -834,31 +975,31 @@ fn non_finite_output(vr: u32, name: &str, v: f64) -> Failure {
 /// `fmi2DoStep` cannot take.
 #[cold]
 #[inline(never)]
-fn step_arguments_failure(t: f64, h: f64) -> Failure {
+fn step_arguments_failure(function: &str, t: f64, h: f64) -> Failure {
     if h.is_nan() || h <= 0.0 || h.is_infinite() {
         Failure::error(format!(
-            "fmi2DoStep: communicationStepSize must be a finite number > 0, got {h}"
+            "{function}: communicationStepSize must be a finite number > 0, got {h}"
         ))
     } else {
         Failure::error(format!(
-            "fmi2DoStep: currentCommunicationPoint must be finite, got {t}"
+            "{function}: currentCommunicationPoint must be finite, got {t}"
         ))
     }
 }
 
 #[cold]
 #[inline(never)]
-fn step_time_failure(t: f64, time: f64) -> Failure {
+fn step_time_failure(function: &str, t: f64, time: f64) -> Failure {
     Failure::error(format!(
-        "fmi2DoStep: currentCommunicationPoint {t} is not the instance's time {time}"
+        "{function}: currentCommunicationPoint {t} is not the instance's time {time}"
     ))
 }
 
 #[cold]
 #[inline(never)]
-fn step_stop_failure(end: f64, stop: f64) -> Failure {
+fn step_stop_failure(function: &str, end: f64, stop: f64, given_to: &str) -> Failure {
     Failure::error(format!(
-        "fmi2DoStep: the step to {end} goes beyond the stopTime {stop} given to fmi2SetupExperiment"
+        "{function}: the step to {end} goes beyond the stopTime {stop} given to {given_to}"
     ))
 }
 
@@ -866,7 +1007,7 @@ fn step_stop_failure(end: f64, stop: f64) -> Failure {
 /// [`range_failure`], off the path of every set.
 #[inline(always)]
 fn check_range<T: PartialOrd + Copy>(
-    function: Function,
+    function: &str,
     name: &str,
     vr: u32,
     v: T,
@@ -904,7 +1045,7 @@ fn check_range<T: PartialOrd + Copy>(
 #[cold]
 #[inline(never)]
 fn range_failure(
-    function: Function,
+    function: &str,
     name: &str,
     vr: u32,
     value: String,
@@ -912,8 +1053,7 @@ fn range_failure(
     bound: String,
 ) -> Failure {
     Failure::error(format!(
-        "{}: cannot set {name} (value reference {vr}) to {value}: {why} {bound}",
-        function.name()
+        "{function}: cannot set {name} (value reference {vr}) to {value}: {why} {bound}"
     ))
 }
 

@@ -83,17 +83,21 @@
 //! // In the model's cdylib crate: `fmu_export::export_fmi2!(Decay);`
 //! ```
 
+mod export3;
 pub mod ffi;
+pub mod ffi3;
 mod instance;
 /// The shared FMI 2.0 vocabulary, for [`export_fmi2!`]'s signature check.
 pub use fmi2;
+/// The shared FMI 3.0 vocabulary, for [`export_fmi3!`]'s signatures and check.
+pub use fmi3;
 mod logging;
 pub mod snapshot;
 mod state;
 
 pub use instance::{EventInfo, FmuKind, Instance, StatusKind};
-pub use logging::{Category, LOG_CATEGORIES, Logger};
-pub use state::{Function, ModelState};
+pub use logging::{Category, FMI3_LOG_CATEGORIES, LOG_CATEGORIES, Logger};
+pub use state::{Function, ModelState, Standard};
 
 use model_description::{ModelInfo, ScalarVariable};
 
@@ -257,15 +261,41 @@ pub fn model_description_xml<M: FmuModel>()
     model_description::model_description_xml(M::info(), M::variables())
 }
 
+/// `modelDescription.xml` of a model's FMI 3.0 build: the same table, FMI 3.0's
+/// spelling (see [`model_description::model_description_xml_fmi3`]).
+pub fn model_description_xml_fmi3<M: FmuModel>()
+-> std::result::Result<String, model_description::XmlError> {
+    model_description::model_description_xml_fmi3(M::info(), M::variables(), FMI3_LOG_CATEGORIES)
+}
+
+/// `modelDescription.xml` of a model in `standard`.
+pub fn model_description_xml_for<M: FmuModel>(
+    standard: Standard,
+) -> std::result::Result<String, model_description::XmlError> {
+    match standard {
+        Standard::Fmi2 => model_description_xml::<M>(),
+        Standard::Fmi3 => model_description_xml_fmi3::<M>(),
+    }
+}
+
 /// `documentation/index.html` of a model.
 pub fn documentation_html<M: FmuModel>() -> String {
     model_description::documentation_html(M::info(), M::variables())
 }
 
-/// Writes the non-binary files of an FMU into `dir`: `modelDescription.xml` and
-/// `documentation/index.html`.
+/// Writes the non-binary files of an FMI 2.0 FMU into `dir`: `modelDescription.xml`
+/// and `documentation/index.html`.
 pub fn write_fmu_files<M: FmuModel>(dir: &std::path::Path) -> std::io::Result<()> {
-    let xml = model_description_xml::<M>().map_err(std::io::Error::other)?;
+    write_fmu_files_for::<M>(Standard::Fmi2, dir)
+}
+
+/// Writes the non-binary files of the model's FMU in `standard` into `dir`. The
+/// documentation is the same for both standards: it describes the table.
+pub fn write_fmu_files_for<M: FmuModel>(
+    standard: Standard,
+    dir: &std::path::Path,
+) -> std::io::Result<()> {
+    let xml = model_description_xml_for::<M>(standard).map_err(std::io::Error::other)?;
     std::fs::create_dir_all(dir.join("documentation"))?;
     std::fs::write(dir.join("modelDescription.xml"), xml)?;
     std::fs::write(
@@ -280,7 +310,15 @@ pub fn write_fmu_files<M: FmuModel>(dir: &std::path::Path) -> std::io::Result<()
 pub fn check_committed_model_description<M: FmuModel>(
     committed: &std::path::Path,
 ) -> std::result::Result<(), String> {
-    let generated = model_description_xml::<M>().map_err(|e| e.to_string())?;
+    check_committed_model_description_for::<M>(Standard::Fmi2, committed)
+}
+
+/// [`check_committed_model_description`] for the model's XML in `standard`.
+pub fn check_committed_model_description_for<M: FmuModel>(
+    standard: Standard,
+    committed: &std::path::Path,
+) -> std::result::Result<(), String> {
+    let generated = model_description_xml_for::<M>(standard).map_err(|e| e.to_string())?;
     if std::env::var_os("UPDATE_MODEL_DESCRIPTION").is_some() {
         return std::fs::write(committed, &generated)
             .map_err(|e| format!("cannot write {}: {e}", committed.display()));
@@ -302,15 +340,22 @@ pub fn check_committed_model_description<M: FmuModel>(
     ))
 }
 
-/// The `main` of a model's file-writer binary: `PROGRAM DIR` writes [`write_fmu_files`]
-/// into `DIR`, the FMU packager's staging directory.
+/// The `main` of a model's file-writer binary: `PROGRAM [--fmi3] DIR` writes the FMI
+/// 2.0 files ([`write_fmu_files`]), or with `--fmi3` the FMI 3.0 ones, into `DIR`, the
+/// FMU packager's staging directory.
 pub fn write_fmu_files_main<M: FmuModel>() -> std::process::ExitCode {
-    let mut args = std::env::args_os().skip(1);
-    let (Some(dir), None) = (args.next(), args.next()) else {
-        eprintln!("usage: {} DIR", M::info().model_identifier);
+    let mut args: Vec<std::ffi::OsString> = std::env::args_os().skip(1).collect();
+    let standard = if args.first().is_some_and(|a| a == "--fmi3") {
+        args.remove(0);
+        Standard::Fmi3
+    } else {
+        Standard::Fmi2
+    };
+    let [dir] = args.as_slice() else {
+        eprintln!("usage: {} [--fmi3] DIR", M::info().model_identifier);
         return std::process::ExitCode::from(2);
     };
-    match write_fmu_files::<M>(std::path::Path::new(&dir)) {
+    match write_fmu_files_for::<M>(standard, std::path::Path::new(dir)) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             eprintln!(

@@ -70,6 +70,32 @@ impl Category {
     }
 }
 
+/// The log categories every exported model declares in its FMI 3.0
+/// `<LogCategories>`: the names of [`LOG_CATEGORIES`], described with FMI 3.0's
+/// statuses.
+pub const FMI3_LOG_CATEGORIES: &[LogCategory] = &[
+    LogCategory {
+        name: "logCalls",
+        description: "every FMI function call with its arguments (debug logging)",
+    },
+    LogCategory {
+        name: "logStatusWarning",
+        description: "messages of calls that return fmi3Warning",
+    },
+    LogCategory {
+        name: "logStatusDiscard",
+        description: "messages of calls that return fmi3Discard",
+    },
+    LogCategory {
+        name: "logStatusError",
+        description: "messages of calls that return fmi3Error",
+    },
+    LogCategory {
+        name: "logStatusFatal",
+        description: "messages of calls that return fmi3Fatal",
+    },
+];
+
 /// The log categories every exported model declares, in `<LogCategories>` order.
 pub const LOG_CATEGORIES: &[LogCategory] = &[
     LogCategory {

@@ -4,7 +4,7 @@
 //!
 //! | field | bytes |
 //! |---|---|
-//! | magic `FMI2STAT` | 8 |
+//! | magic: `FMI2STAT` from the FMI 2.0 build, `FMI3STAT` from the FMI 3.0 build | 8 |
 //! | format version (1) | 2 |
 //! | GUID: length, UTF-8 | 2 + n |
 //! | model identifier: length, UTF-8 | 2 + n |
@@ -19,10 +19,27 @@
 //! restored through the table's setters, so derived model data is rebuilt exactly as
 //! when an importer sets them. What the table does not hold (the integrator state,
 //! previous samples) is the model's internal state ([`crate::FmuModel::internal_state`]).
+//!
+//! A state names the standard that wrote it, and each build refuses the other's: the
+//! two state machines name and allow their states differently, so a state saved
+//! through one API is not a state of the other's instance.
 
-use crate::state::ModelState;
+use crate::state::{ModelState, Standard};
 
-const MAGIC: &[u8; 8] = b"FMI2STAT";
+/// The magic that starts a state written through `standard`'s API.
+fn magic(standard: Standard) -> &'static [u8; 8] {
+    match standard {
+        Standard::Fmi2 => b"FMI2STAT",
+        Standard::Fmi3 => b"FMI3STAT",
+    }
+}
+
+fn standard_name(standard: Standard) -> &'static str {
+    match standard {
+        Standard::Fmi2 => "FMI 2.0",
+        Standard::Fmi3 => "FMI 3.0",
+    }
+}
 /// The format version written by this build.
 pub const FORMAT_VERSION: u16 = 1;
 
@@ -37,6 +54,8 @@ pub enum StoredValue {
 /// Everything an FMU state holds, decoded.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Snapshot {
+    /// The standard whose API saved the state.
+    pub standard: Standard,
     pub guid: String,
     pub model_identifier: String,
     pub state: ModelState,
@@ -71,7 +90,7 @@ impl Snapshot {
     /// Encodes the snapshot.
     pub fn to_bytes(&self) -> Vec<u8> {
         let mut out = Vec::with_capacity(128 + 9 * self.values.len() + 8 * self.internal.len());
-        out.extend_from_slice(MAGIC);
+        out.extend_from_slice(magic(self.standard));
         out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
         put_str(&mut out, &self.guid);
         put_str(&mut out, &self.model_identifier);
@@ -111,12 +130,30 @@ impl Snapshot {
     }
 
     /// Decodes and checks bytes written by [`Snapshot::to_bytes`] for the model with
-    /// `expected_guid`. Each failure names what is wrong with the bytes.
-    pub fn from_bytes(bytes: &[u8], expected_guid: &str) -> Result<Snapshot, String> {
-        if bytes.len() < MAGIC.len() + 2 || &bytes[..MAGIC.len()] != MAGIC {
+    /// `expected_guid`, through `standard`'s API. Each failure names what is wrong
+    /// with the bytes.
+    pub fn from_bytes(
+        bytes: &[u8],
+        expected_guid: &str,
+        standard: Standard,
+    ) -> Result<Snapshot, String> {
+        let expected = magic(standard);
+        if bytes.len() < expected.len() + 2 || &bytes[..expected.len()] != expected {
+            let other = match standard {
+                Standard::Fmi2 => Standard::Fmi3,
+                Standard::Fmi3 => Standard::Fmi2,
+            };
+            if bytes.starts_with(magic(other)) {
+                return Err(format!(
+                    "the state was saved by the {} build of this model, and this is the {} build; a state is restored only by the build that saved it",
+                    standard_name(other),
+                    standard_name(standard)
+                ));
+            }
             return Err(format!(
-                "the {} bytes are not a serialized FMU state of this exporter (no FMI2STAT header)",
-                bytes.len()
+                "the {} bytes are not a serialized FMU state of this exporter (no {} header)",
+                bytes.len(),
+                String::from_utf8_lossy(expected)
             ));
         }
         let version = u16::from_le_bytes([bytes[8], bytes[9]]);
@@ -188,6 +225,7 @@ impl Snapshot {
             ));
         }
         Ok(Snapshot {
+            standard,
             guid,
             model_identifier,
             state,
@@ -251,6 +289,7 @@ mod tests {
 
     fn sample() -> Snapshot {
         Snapshot {
+            standard: Standard::Fmi2,
             guid: "{abc}".to_string(),
             model_identifier: "Model".to_string(),
             state: ModelState::StepComplete,
@@ -270,13 +309,16 @@ mod tests {
     #[test]
     fn round_trips() {
         let s = sample();
-        assert_eq!(Snapshot::from_bytes(&s.to_bytes(), "{abc}").unwrap(), s);
+        assert_eq!(
+            Snapshot::from_bytes(&s.to_bytes(), "{abc}", Standard::Fmi2).unwrap(),
+            s
+        );
     }
 
     #[test]
     fn every_kind_of_bad_bytes_is_named() {
         let good = sample().to_bytes();
-        let err = |bytes: &[u8]| Snapshot::from_bytes(bytes, "{abc}").unwrap_err();
+        let err = |bytes: &[u8]| Snapshot::from_bytes(bytes, "{abc}", Standard::Fmi2).unwrap_err();
         assert!(err(b"garbage").contains("not a serialized FMU state"));
         assert!(err(&good[..good.len() - 7]).contains("corrupted or truncated"));
         let mut flipped = good.clone();
@@ -286,13 +328,25 @@ mod tests {
         other_version[8] = 9;
         assert!(err(&other_version).contains("format version 9"));
         assert!(
-            Snapshot::from_bytes(&good, "{other}")
+            Snapshot::from_bytes(&good, "{other}", Standard::Fmi2)
                 .unwrap_err()
                 .contains("belongs to Model {abc}")
         );
+        let fmi3 = Snapshot {
+            standard: Standard::Fmi3,
+            ..sample()
+        };
+        assert_eq!(
+            Snapshot::from_bytes(&fmi3.to_bytes(), "{abc}", Standard::Fmi3).unwrap(),
+            fmi3
+        );
+        let refused = Snapshot::from_bytes(&fmi3.to_bytes(), "{abc}", Standard::Fmi2).unwrap_err();
+        assert!(refused.contains("saved by the FMI 3.0 build"), "{refused}");
+        let refused = Snapshot::from_bytes(&good, "{abc}", Standard::Fmi3).unwrap_err();
+        assert!(refused.contains("saved by the FMI 2.0 build"), "{refused}");
         for cut in 0..good.len() {
             assert!(
-                Snapshot::from_bytes(&good[..cut], "{abc}").is_err(),
+                Snapshot::from_bytes(&good[..cut], "{abc}", Standard::Fmi2).is_err(),
                 "cut at {cut}"
             );
         }

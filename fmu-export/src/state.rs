@@ -1,5 +1,21 @@
-//! The FMI 2.0 state machine: the states of an instance and, for every function, the
-//! states in which it may be called (FMI 2.0.4, sections 3.2.3 and 4.2.4).
+//! The state machines of FMI 2.0 and 3.0: the states of an instance and, for every
+//! function, the states in which it may be called (FMI 2.0.4, sections 3.2.3 and
+//! 4.2.4; FMI 3.0, sections 3.2 and 4.2).
+//!
+//! The two standards share most of their machine. FMI 3.0's Step Mode is FMI 2.0's
+//! StepComplete; a step that asked to terminate the simulation leaves FMI 2.0's
+//! StepFailed, which in FMI 3.0 is Step Mode with only `fmi3Terminate`, the getters and
+//! the FMU-state functions left. These FMUs have no Event Mode in Co-Simulation and no
+//! clocks, so FMI 3.0's Configuration, Reconfiguration and Clock Activation modes never
+//! occur.
+
+/// The standard an instance was created through: it names the functions, states and
+/// types in messages, and it chooses the state rules where the standards differ.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Standard {
+    Fmi2,
+    Fmi3,
+}
 
 /// The state of an instance.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -23,8 +39,22 @@ pub enum ModelState {
 }
 
 impl ModelState {
-    /// The state's name as the standard writes it.
+    /// The state's name as FMI 2.0 writes it.
     pub fn name(self) -> &'static str {
+        self.name_in(Standard::Fmi2)
+    }
+
+    /// The state's name as `standard` writes it.
+    pub fn name_in(self, standard: Standard) -> &'static str {
+        if standard == Standard::Fmi3 {
+            match self {
+                ModelState::StepComplete => return "StepMode",
+                ModelState::StepFailed => {
+                    return "StepMode after a step that requested termination";
+                }
+                _ => {}
+            }
+        }
         match self {
             ModelState::Instantiated => "Instantiated",
             ModelState::InitializationMode => "InitializationMode",
@@ -93,7 +123,8 @@ const WRITABLE: StateSet = StateSet::of(&[
 ]);
 const STATUS_QUERY: StateSet = StateSet::of(&[StepComplete, StepFailed, StepCanceled, Terminated]);
 
-/// Every FMI 2.0 function that takes an instance.
+/// Every function that takes an instance: FMI 2.0's, and the FMI 3.0 functions that
+/// have no FMI 2.0 twin.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Function {
     SetDebugLogging,
@@ -137,13 +168,90 @@ pub enum Function {
     GetEventIndicators,
     GetContinuousStates,
     GetNominalsOfContinuousStates,
+    // FMI 3.0 only.
+    EnterStepMode,
+    GetAdjointDerivative,
+    GetNumberOfContinuousStates,
+    GetNumberOfEventIndicators,
+    /// A getter of a type these models have no variable of (`fmi3GetInt8`, …).
+    GetOther(&'static str),
+    /// A setter of a type these models have no variable of (`fmi3SetInt8`, …).
+    SetOther(&'static str),
 }
 
 impl Function {
-    /// The C name of the function.
+    /// The C name of the function in `standard`.
+    pub fn name_in(self, standard: Standard) -> &'static str {
+        match standard {
+            Standard::Fmi2 => self.name(),
+            Standard::Fmi3 => self.fmi3_name(),
+        }
+    }
+
+    /// The FMI 3.0 name: the function of FMI 3.0 that does what this one does.
+    fn fmi3_name(self) -> &'static str {
+        use Function::*;
+        match self {
+            SetDebugLogging => "fmi3SetDebugLogging",
+            FreeInstance => "fmi3FreeInstance",
+            // FMI 3.0 passes the experiment to fmi3EnterInitializationMode.
+            SetupExperiment | EnterInitializationMode => "fmi3EnterInitializationMode",
+            ExitInitializationMode => "fmi3ExitInitializationMode",
+            Terminate => "fmi3Terminate",
+            Reset => "fmi3Reset",
+            GetReal => "fmi3GetFloat64",
+            GetInteger => "fmi3GetInt32",
+            GetBoolean => "fmi3GetBoolean",
+            GetString => "fmi3GetString",
+            SetReal => "fmi3SetFloat64",
+            SetInteger => "fmi3SetInt32",
+            SetBoolean => "fmi3SetBoolean",
+            SetString => "fmi3SetString",
+            GetFmuState => "fmi3GetFMUState",
+            SetFmuState => "fmi3SetFMUState",
+            FreeFmuState => "fmi3FreeFMUState",
+            SerializedFmuStateSize => "fmi3SerializedFMUStateSize",
+            SerializeFmuState => "fmi3SerializeFMUState",
+            DeSerializeFmuState => "fmi3DeserializeFMUState",
+            GetDirectionalDerivative => "fmi3GetDirectionalDerivative",
+            GetRealOutputDerivatives => "fmi3GetOutputDerivatives",
+            DoStep => "fmi3DoStep",
+            EnterEventMode => "fmi3EnterEventMode",
+            NewDiscreteStates => "fmi3UpdateDiscreteStates",
+            EnterContinuousTimeMode => "fmi3EnterContinuousTimeMode",
+            CompletedIntegratorStep => "fmi3CompletedIntegratorStep",
+            SetTime => "fmi3SetTime",
+            SetContinuousStates => "fmi3SetContinuousStates",
+            GetDerivatives => "fmi3GetContinuousStateDerivatives",
+            GetEventIndicators => "fmi3GetEventIndicators",
+            GetContinuousStates => "fmi3GetContinuousStates",
+            GetNominalsOfContinuousStates => "fmi3GetNominalsOfContinuousStates",
+            // FMI 2.0 functions without an FMI 3.0 twin keep their name.
+            SetRealInputDerivatives
+            | CancelStep
+            | GetStatus
+            | GetRealStatus
+            | GetIntegerStatus
+            | GetBooleanStatus
+            | GetStringStatus => self.name(),
+            EnterStepMode
+            | GetAdjointDerivative
+            | GetNumberOfContinuousStates
+            | GetNumberOfEventIndicators
+            | GetOther(_)
+            | SetOther(_) => self.name(),
+        }
+    }
+
+    /// The C name of the function (FMI 3.0-only functions by their FMI 3.0 name).
     pub fn name(self) -> &'static str {
         use Function::*;
         match self {
+            EnterStepMode => "fmi3EnterStepMode",
+            GetAdjointDerivative => "fmi3GetAdjointDerivative",
+            GetNumberOfContinuousStates => "fmi3GetNumberOfContinuousStates",
+            GetNumberOfEventIndicators => "fmi3GetNumberOfEventIndicators",
+            GetOther(name) | SetOther(name) => name,
             SetDebugLogging => "fmi2SetDebugLogging",
             FreeInstance => "fmi2FreeInstance",
             SetupExperiment => "fmi2SetupExperiment",
@@ -188,11 +296,33 @@ impl Function {
         }
     }
 
-    /// The states in which the standard allows the call.
+    /// The states in which FMI 2.0 allows the call.
     #[inline]
     pub fn allowed_in(self) -> StateSet {
+        self.allowed_in_standard(Standard::Fmi2)
+    }
+
+    /// The states in which `standard` allows the call.
+    #[inline]
+    pub fn allowed_in_standard(self, standard: Standard) -> StateSet {
         use Function::*;
+        // FMI 3.0 computes the derivatives in Initialization Mode too.
+        if standard == Standard::Fmi3 && self == GetDerivatives {
+            return StateSet::of(&[
+                InitializationMode,
+                EventMode,
+                ContinuousTimeMode,
+                Terminated,
+                Error,
+            ]);
+        }
         match self {
+            // Only from Co-Simulation's Event Mode, which these FMUs do not have:
+            // fmi3ExitInitializationMode enters Step Mode itself.
+            EnterStepMode => StateSet::of(&[EventMode]),
+            GetAdjointDerivative | GetOther(_) => READABLE,
+            SetOther(_) => WRITABLE,
+            GetNumberOfContinuousStates | GetNumberOfEventIndicators => ANY_INSTANTIATED,
             SetDebugLogging | FreeInstance | Reset => ANY_INSTANTIATED,
             GetFmuState
             | SetFmuState

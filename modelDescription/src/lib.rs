@@ -62,7 +62,7 @@ mod xml;
 pub use docs::documentation_html;
 pub use guid::guid;
 pub use units::{BaseUnit, UnitDefinition, unit_definition};
-pub use xml::{XmlError, model_description_xml};
+pub use xml::{TIME_NAME, XmlError, model_description_xml, model_description_xml_fmi3};
 
 /// The schema vocabulary (causality, variability, initial, types) and its rules are
 /// the shared FMI 2.0 vocabulary's, which the importer's XML reader uses too.

@@ -861,5 +861,8 @@ fn write_model_structure(w: &mut Writer<Vec<u8>>, s: &Structure) -> io::Result<(
     Ok(())
 }
 
+mod fmi3;
+pub use fmi3::{TIME_NAME, model_description_xml_fmi3};
+
 #[cfg(test)]
 mod tests;

@@ -1,9 +1,7 @@
 //! The committed modelDescription.xml is what the variable table generates, and its
 //! GUID is the one the binary accepts.
 
-use fmu_export::{
-    FmuModel, check_committed_model_description, model_description_xml, model_guid,
-};
+use fmu_export::{FmuModel, check_committed_model_description, model_description_xml, model_guid};
 use plant_fmu::InvertedPendulum;
 use std::path::Path;
 
