@@ -89,25 +89,37 @@ enum Task {
     Crosscheck,
 }
 
-/// An FMU this workspace builds: the cargo package, its file-writer binary, and the
-/// modelIdentifier that names the binary inside the archive.
+/// An FMU this workspace builds: the cargo packages of its FMI 2.0 and FMI 3.0
+/// libraries, its file-writer binary, and the modelIdentifier that names the binary
+/// inside the archive.
 struct FmuCrate {
     package: &'static str,
     lib_name: &'static str,
+    fmi3_package: &'static str,
+    fmi3_lib_name: &'static str,
     files_bin: &'static str,
     model_identifier: &'static str,
 }
+
+/// Where each standard's archives go under `target/fmu`, and where their binary sits
+/// inside the archive (the standards name the platform differently).
+const FMI2_LAYOUT: (&str, &str) = ("", "binaries/linux64");
+const FMI3_LAYOUT: (&str, &str) = ("fmi3", "binaries/x86_64-linux");
 
 const FMUS: [FmuCrate; 2] = [
     FmuCrate {
         package: "plant-fmu",
         lib_name: "plant_fmu",
+        fmi3_package: "plant-fmu3",
+        fmi3_lib_name: "plant_fmu3",
         files_bin: "inverted-pendulum-files",
         model_identifier: "InvertedPendulum",
     },
     FmuCrate {
         package: "controller-fmu",
         lib_name: "controller_fmu",
+        fmi3_package: "controller-fmu3",
+        fmi3_lib_name: "controller_fmu3",
         files_bin: "nonlinear-controller-files",
         model_identifier: "NonlinearController",
     },
@@ -175,9 +187,16 @@ fn run(cmd: &mut Command, what: &str) -> Result {
     }
 }
 
-/// Builds the FMU libraries and file writers in release mode; returns, per FMU, the
-/// path of the shared library and of the file-writer executable.
-fn build_fmu_artifacts() -> Result<Vec<(PathBuf, PathBuf)>> {
+/// The built files of one FMU: its FMI 2.0 and FMI 3.0 libraries and its file writer.
+struct Artifacts {
+    fmi2_library: PathBuf,
+    fmi3_library: PathBuf,
+    writer: PathBuf,
+}
+
+/// Builds the FMU libraries (both standards) and file writers in release mode, in one
+/// cargo run; returns their paths per FMU.
+fn build_fmu_artifacts() -> Result<Vec<Artifacts>> {
     let mut cmd = cargo();
     cmd.args([
         "build",
@@ -185,7 +204,7 @@ fn build_fmu_artifacts() -> Result<Vec<(PathBuf, PathBuf)>> {
         "--message-format=json-render-diagnostics",
     ]);
     for fmu in &FMUS {
-        cmd.args(["--package", fmu.package]);
+        cmd.args(["--package", fmu.package, "--package", fmu.fmi3_package]);
     }
     cmd.args(["--lib", "--bins"]).stdout(Stdio::piped());
     eprintln!("==> building the FMU libraries (release)");
@@ -194,6 +213,7 @@ fn build_fmu_artifacts() -> Result<Vec<(PathBuf, PathBuf)>> {
         .map_err(|e| format!("cannot start cargo: {e}"))?;
     let stdout = child.stdout.take().expect("piped stdout");
     let mut libraries = vec![None; FMUS.len()];
+    let mut fmi3_libraries = vec![None; FMUS.len()];
     let mut writers = vec![None; FMUS.len()];
     for line in BufReader::new(stdout).lines() {
         let line = line.map_err(|e| format!("reading cargo's output: {e}"))?;
@@ -204,15 +224,20 @@ fn build_fmu_artifacts() -> Result<Vec<(PathBuf, PathBuf)>> {
             continue;
         }
         let target_name = message["target"]["name"].as_str().unwrap_or_default();
+        let so = || {
+            message["filenames"]
+                .as_array()
+                .into_iter()
+                .flatten()
+                .filter_map(|f| f.as_str())
+                .find(|f| f.ends_with(".so"))
+                .map(PathBuf::from)
+        };
         for (i, fmu) in FMUS.iter().enumerate() {
             if target_name == fmu.lib_name {
-                let so = message["filenames"]
-                    .as_array()
-                    .into_iter()
-                    .flatten()
-                    .filter_map(|f| f.as_str())
-                    .find(|f| f.ends_with(".so"));
-                libraries[i] = so.map(PathBuf::from);
+                libraries[i] = so();
+            } else if target_name == fmu.fmi3_lib_name {
+                fmi3_libraries[i] = so();
             } else if target_name == fmu.files_bin {
                 writers[i] = message["executable"].as_str().map(PathBuf::from);
             }
@@ -227,13 +252,18 @@ fn build_fmu_artifacts() -> Result<Vec<(PathBuf, PathBuf)>> {
     FMUS.iter()
         .enumerate()
         .map(|(i, fmu)| {
-            let lib = libraries[i]
-                .clone()
-                .ok_or_else(|| format!("cargo built no shared library for {}", fmu.package))?;
-            let bin = writers[i]
-                .clone()
-                .ok_or_else(|| format!("cargo built no {} executable", fmu.files_bin))?;
-            Ok((lib, bin))
+            let library = |found: &Option<PathBuf>, package: &str| {
+                found
+                    .clone()
+                    .ok_or_else(|| format!("cargo built no shared library for {package}"))
+            };
+            Ok(Artifacts {
+                fmi2_library: library(&libraries[i], fmu.package)?,
+                fmi3_library: library(&fmi3_libraries[i], fmu.fmi3_package)?,
+                writer: writers[i]
+                    .clone()
+                    .ok_or_else(|| format!("cargo built no {} executable", fmu.files_bin))?,
+            })
         })
         .collect()
 }
@@ -265,38 +295,63 @@ fn build_cosim() -> Result<PathBuf> {
         .ok_or_else(|| "cargo built no cosim executable".to_string())
 }
 
-/// Builds and packages both FMUs; returns the paths of the `.fmu` files.
+/// Builds and packages both FMUs in both standards: `target/fmu/<id>.fmu` (FMI 2.0)
+/// and `target/fmu/fmi3/<id>.fmu` (FMI 3.0). Returns the paths of the FMI 2.0 archives
+/// (what the study's commands load); the FMI 3.0 ones are [`fmi3_fmu_paths`].
 fn package_fmus() -> Result<Vec<PathBuf>> {
     let artifacts = build_fmu_artifacts()?;
     let out_dir = workspace_root().join("target").join("fmu");
     let mut fmu_paths = Vec::new();
-    for (fmu, (library, writer)) in FMUS.iter().zip(artifacts) {
-        let staging = out_dir.join("staging").join(fmu.model_identifier);
-        if staging.exists() {
-            std::fs::remove_dir_all(&staging)
-                .map_err(|e| format!("cannot clear {}: {e}", staging.display()))?;
+    for (fmu, built) in FMUS.iter().zip(artifacts) {
+        for ((sub_dir, binary_dir), library, flag) in [
+            (FMI2_LAYOUT, &built.fmi2_library, None),
+            (FMI3_LAYOUT, &built.fmi3_library, Some("--fmi3")),
+        ] {
+            let staging = out_dir
+                .join("staging")
+                .join(sub_dir)
+                .join(fmu.model_identifier);
+            if staging.exists() {
+                std::fs::remove_dir_all(&staging)
+                    .map_err(|e| format!("cannot clear {}: {e}", staging.display()))?;
+            }
+            run(
+                Command::new(&built.writer).args(flag).arg(&staging),
+                &format!(
+                    "writing the {} modelDescription.xml{} and documentation",
+                    fmu.model_identifier,
+                    if flag.is_some() { " (FMI 3.0)" } else { "" }
+                ),
+            )?;
+            let archive_dir = out_dir.join(sub_dir);
+            std::fs::create_dir_all(&archive_dir)
+                .map_err(|e| format!("cannot create {}: {e}", archive_dir.display()))?;
+            let fmu_path = archive_dir.join(format!("{}.fmu", fmu.model_identifier));
+            write_fmu_archive(&fmu_path, &staging, library, binary_dir, fmu.model_identifier)?;
+            if flag.is_none() {
+                fmu_paths.push(fmu_path);
+            }
         }
-        run(
-            Command::new(&writer).arg(&staging),
-            &format!(
-                "writing the {} modelDescription.xml and documentation",
-                fmu.model_identifier
-            ),
-        )?;
-        let fmu_path = out_dir.join(format!("{}.fmu", fmu.model_identifier));
-        write_fmu_archive(&fmu_path, &staging, &library, fmu.model_identifier)?;
-        fmu_paths.push(fmu_path);
     }
     Ok(fmu_paths)
 }
 
+/// The FMI 3.0 archives [`package_fmus`] writes.
+fn fmi3_fmu_paths() -> Vec<PathBuf> {
+    let dir = workspace_root().join("target").join("fmu").join(FMI3_LAYOUT.0);
+    FMUS.iter()
+        .map(|fmu| dir.join(format!("{}.fmu", fmu.model_identifier)))
+        .collect()
+}
+
 /// Writes the `.fmu` zip: `modelDescription.xml`, `documentation/index.html` and
-/// `binaries/linux64/<modelIdentifier>.so` (cargo names it `lib<crate>.so`). Entries
-/// carry a fixed timestamp so the same build gives the same archive.
+/// `<binary_dir>/<modelIdentifier>.so` (cargo names it `lib<crate>.so`). Entries carry
+/// a fixed timestamp so the same build gives the same archive.
 fn write_fmu_archive(
     fmu_path: &Path,
     staging: &Path,
     library: &Path,
+    binary_dir: &str,
     model_identifier: &str,
 ) -> Result {
     use zip::write::SimpleFileOptions;
@@ -312,7 +367,7 @@ fn write_fmu_archive(
             0o644,
         ),
         (
-            format!("binaries/linux64/{model_identifier}.so"),
+            format!("{binary_dir}/{model_identifier}.so"),
             library.to_path_buf(),
             0o755,
         ),
@@ -339,8 +394,12 @@ fn write_fmu_archive(
 }
 
 fn print_fmu_usage(paths: &[PathBuf]) {
-    println!("FMUs:");
+    println!("FMUs (FMI 2.0):");
     for p in paths {
+        println!("  {}", p.display());
+    }
+    println!("FMUs (FMI 3.0):");
+    for p in fmi3_fmu_paths() {
         println!("  {}", p.display());
     }
     println!();
