@@ -317,9 +317,11 @@ impl Function {
             ]);
         }
         match self {
-            // Only from Co-Simulation's Event Mode, which these FMUs do not have:
-            // fmi3ExitInitializationMode enters Step Mode itself.
-            EnterStepMode => StateSet::of(&[EventMode]),
+            // The standard allows it only in Co-Simulation's Event Mode, which these
+            // FMUs do not have (fmi3ExitInitializationMode enters Step Mode itself);
+            // accepting it everywhere lets the call say so rather than report an
+            // illegal sequence.
+            EnterStepMode => ANY_INSTANTIATED,
             GetAdjointDerivative | GetOther(_) => READABLE,
             SetOther(_) => WRITABLE,
             GetNumberOfContinuousStates | GetNumberOfEventIndicators => ANY_INSTANTIATED,

@@ -327,7 +327,13 @@ fn package_fmus() -> Result<Vec<PathBuf>> {
             std::fs::create_dir_all(&archive_dir)
                 .map_err(|e| format!("cannot create {}: {e}", archive_dir.display()))?;
             let fmu_path = archive_dir.join(format!("{}.fmu", fmu.model_identifier));
-            write_fmu_archive(&fmu_path, &staging, library, binary_dir, fmu.model_identifier)?;
+            write_fmu_archive(
+                &fmu_path,
+                &staging,
+                library,
+                binary_dir,
+                fmu.model_identifier,
+            )?;
             if flag.is_none() {
                 fmu_paths.push(fmu_path);
             }
@@ -338,7 +344,10 @@ fn package_fmus() -> Result<Vec<PathBuf>> {
 
 /// The FMI 3.0 archives [`package_fmus`] writes.
 fn fmi3_fmu_paths() -> Vec<PathBuf> {
-    let dir = workspace_root().join("target").join("fmu").join(FMI3_LAYOUT.0);
+    let dir = workspace_root()
+        .join("target")
+        .join("fmu")
+        .join(FMI3_LAYOUT.0);
     FMUS.iter()
         .map(|fmu| dir.join(format!("{}.fmu", fmu.model_identifier)))
         .collect()
