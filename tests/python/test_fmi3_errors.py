@@ -255,3 +255,60 @@ def test_directional_and_adjoint_derivatives_match_central_differences(tmp_path)
         refused(lambda: c.fmu.getAdjointDerivative(uvr, kvr, [1.0] * len(uvr)), "nSensitivity is 3")
     finally:
         c.free()
+
+
+def test_plant_jacobian_in_model_exchange_matches_central_differences(tmp_path):
+    """The plant's state-derivative Jacobian with respect to the states and u, from
+    fmi3GetDirectionalDerivative and fmi3GetAdjointDerivative on a Model Exchange
+    instance, against central differences of fmi3GetContinuousStateDerivatives."""
+    from fmpy.fmi3 import FMU3Model
+
+    md = read_model_description(str(require_file(PLANT3)))
+    fmu = FMU3Model(guid=md.instantiationToken, unzipDirectory=extract(str(PLANT3), unzipdir=str(tmp_path)),
+                    modelIdentifier=md.modelExchange.modelIdentifier, instanceName="jac")
+    fmu.instantiate(logMessage=fmi3LogMessageCallback(_log))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    try:
+        fmu.enterInitializationMode(startTime=0.0)
+        fmu.exitInitializationMode()
+        fmu.enterContinuousTimeMode()
+        x0 = [0.3, -0.5, 0.1, 0.2]
+        u0 = 1.5
+        states = ["theta", "theta_dot", "z", "z_dot"]
+        derivatives = [d.variable.name for d in md.derivatives]
+        assert [md.modelVariables[[v.name for v in md.modelVariables].index(n)].derivative.name for n in derivatives] == states
+        knowns = states + ["u"]
+
+        def derivs(x, u):
+            fmu.setContinuousStates((c_double * 4)(*x), 4)
+            fmu.setFloat64([vr["u"]], [u])
+            dx = (c_double * 4)()
+            fmu.getContinuousStateDerivatives(dx, 4)
+            return list(dx)
+
+        h = 1e-6
+        numeric = [[0.0] * len(knowns) for _ in derivatives]
+        for j, k in enumerate(knowns):
+            xp, xm, up, um = list(x0), list(x0), u0, u0
+            if k == "u":
+                up, um = u0 + h, u0 - h
+            else:
+                xp[j] += h
+                xm[j] -= h
+            plus, minus = derivs(xp, up), derivs(xm, um)
+            for i in range(len(derivatives)):
+                numeric[i][j] = (plus[i] - minus[i]) / (2 * h)
+        derivs(x0, u0)
+        uvr = [vr[n] for n in derivatives]
+        kvr = [vr[n] for n in knowns]
+        for j in range(len(kvr)):
+            column = fmu.getDirectionalDerivative(uvr, kvr, [1.0 if i == j else 0.0 for i in range(len(kvr))])
+            for i in range(len(uvr)):
+                assert column[i] == pytest.approx(numeric[i][j], rel=1e-6, abs=1e-6), (derivatives[i], knowns[j])
+        for i in range(len(uvr)):
+            row = fmu.getAdjointDerivative(uvr, kvr, [1.0 if r == i else 0.0 for r in range(len(uvr))], nSensitivity=len(kvr))
+            for j in range(len(kvr)):
+                assert row[j] == pytest.approx(numeric[i][j], rel=1e-6, abs=1e-6), (derivatives[i], knowns[j])
+        fmu.terminate()
+    finally:
+        fmu.freeInstance()
