@@ -31,86 +31,6 @@ macro_rules! export_fmi3 {
             $crate::ffi3::get_version()
         }
 
-        /// `fmi3SetDebugLogging`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3SetDebugLogging(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            logging_on: $crate::fmi3::ffi::fmi3Boolean,
-            n_categories: usize,
-            categories: *const $crate::fmi3::ffi::fmi3String,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe {
-                $crate::ffi3::set_debug_logging::<$model>(c, logging_on, n_categories, categories)
-            }
-        }
-
-        /// `fmi3InstantiateModelExchange`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3InstantiateModelExchange(
-            instance_name: $crate::fmi3::ffi::fmi3String,
-            instantiation_token: $crate::fmi3::ffi::fmi3String,
-            resource_path: $crate::fmi3::ffi::fmi3String,
-            visible: $crate::fmi3::ffi::fmi3Boolean,
-            logging_on: $crate::fmi3::ffi::fmi3Boolean,
-            environment: $crate::fmi3::ffi::fmi3InstanceEnvironment,
-            log_message: Option<$crate::fmi3::ffi::fmi3LogMessageCallback>,
-        ) -> $crate::fmi3::ffi::fmi3Instance {
-            unsafe {
-                $crate::ffi3::instantiate_model_exchange::<$model>(
-                    instance_name,
-                    instantiation_token,
-                    resource_path,
-                    visible,
-                    logging_on,
-                    environment,
-                    log_message,
-                )
-            }
-        }
-
-        /// `fmi3InstantiateCoSimulation`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
-            instance_name: $crate::fmi3::ffi::fmi3String,
-            instantiation_token: $crate::fmi3::ffi::fmi3String,
-            resource_path: $crate::fmi3::ffi::fmi3String,
-            visible: $crate::fmi3::ffi::fmi3Boolean,
-            logging_on: $crate::fmi3::ffi::fmi3Boolean,
-            event_mode_used: $crate::fmi3::ffi::fmi3Boolean,
-            early_return_allowed: $crate::fmi3::ffi::fmi3Boolean,
-            required_intermediate_variables: *const $crate::fmi3::ffi::fmi3ValueReference,
-            n_required_intermediate_variables: usize,
-            environment: $crate::fmi3::ffi::fmi3InstanceEnvironment,
-            log_message: Option<$crate::fmi3::ffi::fmi3LogMessageCallback>,
-            intermediate_update: Option<$crate::fmi3::ffi::fmi3IntermediateUpdateCallback>,
-        ) -> $crate::fmi3::ffi::fmi3Instance {
-            unsafe {
-                $crate::ffi3::instantiate_co_simulation::<$model>(
-                    instance_name,
-                    instantiation_token,
-                    resource_path,
-                    visible,
-                    logging_on,
-                    event_mode_used,
-                    early_return_allowed,
-                    required_intermediate_variables,
-                    n_required_intermediate_variables,
-                    environment,
-                    log_message,
-                    intermediate_update,
-                )
-            }
-        }
-
         /// `fmi3InstantiateScheduledExecution`: refused (no Scheduled Execution interface).
         ///
         /// # Safety
@@ -153,97 +73,6 @@ macro_rules! export_fmi3 {
             unsafe { $crate::ffi::free_instance::<$model>(c) }
         }
 
-        /// `fmi3EnterInitializationMode`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3EnterInitializationMode(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            tolerance_defined: $crate::fmi3::ffi::fmi3Boolean,
-            tolerance: $crate::fmi3::ffi::fmi3Float64,
-            start_time: $crate::fmi3::ffi::fmi3Float64,
-            stop_time_defined: $crate::fmi3::ffi::fmi3Boolean,
-            stop_time: $crate::fmi3::ffi::fmi3Float64,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe {
-                $crate::ffi3::enter_initialization_mode::<$model>(
-                    c,
-                    tolerance_defined,
-                    tolerance,
-                    start_time,
-                    stop_time_defined,
-                    stop_time,
-                )
-            }
-        }
-
-        /// `fmi3ExitInitializationMode`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3ExitInitializationMode(
-            c: $crate::fmi3::ffi::fmi3Instance,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe { $crate::ffi::exit_initialization_mode::<$model>(c) }
-        }
-
-        /// `fmi3EnterEventMode`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3EnterEventMode(
-            c: $crate::fmi3::ffi::fmi3Instance,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe { $crate::ffi::enter_event_mode::<$model>(c) }
-        }
-
-        /// `fmi3Terminate`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3Terminate(
-            c: $crate::fmi3::ffi::fmi3Instance,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe { $crate::ffi::terminate::<$model>(c) }
-        }
-
-        /// `fmi3Reset`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3Reset(
-            c: $crate::fmi3::ffi::fmi3Instance,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe { $crate::ffi::reset::<$model>(c) }
-        }
-
-        /// `fmi3EnterContinuousTimeMode`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3EnterContinuousTimeMode(
-            c: $crate::fmi3::ffi::fmi3Instance,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe { $crate::ffi::enter_continuous_time_mode::<$model>(c) }
-        }
-
-        /// `fmi3EnterStepMode`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3EnterStepMode(
-            c: $crate::fmi3::ffi::fmi3Instance,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe { $crate::ffi3::enter_step_mode::<$model>(c) }
-        }
-
         /// `fmi3EvaluateDiscreteStates`.
         ///
         /// # Safety
@@ -253,40 +82,6 @@ macro_rules! export_fmi3 {
             c: $crate::fmi3::ffi::fmi3Instance,
         ) -> $crate::fmi3::ffi::fmi3Status {
             unsafe { $crate::ffi3::evaluate_discrete_states(c) }
-        }
-
-        /// `fmi3EnterConfigurationMode`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3EnterConfigurationMode(
-            c: $crate::fmi3::ffi::fmi3Instance,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe {
-                $crate::ffi3::unsupported::<$model>(
-                    c,
-                    "fmi3EnterConfigurationMode",
-                    "the model has no structural parameters",
-                )
-            }
-        }
-
-        /// `fmi3ExitConfigurationMode`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3ExitConfigurationMode(
-            c: $crate::fmi3::ffi::fmi3Instance,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe {
-                $crate::ffi3::unsupported::<$model>(
-                    c,
-                    "fmi3ExitConfigurationMode",
-                    "the model has no structural parameters",
-                )
-            }
         }
 
         /// `fmi3GetFloat64`.
@@ -302,81 +97,6 @@ macro_rules! export_fmi3 {
             n_values: usize,
         ) -> $crate::fmi3::ffi::fmi3Status {
             unsafe { $crate::ffi3::get_float64::<$model>(c, vr, nvr, values, n_values) }
-        }
-
-        /// `fmi3GetInt32`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3GetInt32(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            vr: *const $crate::fmi3::ffi::fmi3ValueReference,
-            nvr: usize,
-            values: *mut $crate::fmi3::ffi::fmi3Int32,
-            n_values: usize,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe { $crate::ffi3::get_int32::<$model>(c, vr, nvr, values, n_values) }
-        }
-
-        /// `fmi3GetBoolean`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3GetBoolean(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            vr: *const $crate::fmi3::ffi::fmi3ValueReference,
-            nvr: usize,
-            values: *mut $crate::fmi3::ffi::fmi3Boolean,
-            n_values: usize,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe { $crate::ffi3::get_boolean::<$model>(c, vr, nvr, values, n_values) }
-        }
-
-        /// `fmi3SetFloat64`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3SetFloat64(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            vr: *const $crate::fmi3::ffi::fmi3ValueReference,
-            nvr: usize,
-            values: *const $crate::fmi3::ffi::fmi3Float64,
-            n_values: usize,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe { $crate::ffi3::set_float64::<$model>(c, vr, nvr, values, n_values) }
-        }
-
-        /// `fmi3SetInt32`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3SetInt32(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            vr: *const $crate::fmi3::ffi::fmi3ValueReference,
-            nvr: usize,
-            values: *const $crate::fmi3::ffi::fmi3Int32,
-            n_values: usize,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe { $crate::ffi3::set_int32::<$model>(c, vr, nvr, values, n_values) }
-        }
-
-        /// `fmi3SetBoolean`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3SetBoolean(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            vr: *const $crate::fmi3::ffi::fmi3ValueReference,
-            nvr: usize,
-            values: *const $crate::fmi3::ffi::fmi3Boolean,
-            n_values: usize,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe { $crate::ffi3::set_boolean::<$model>(c, vr, nvr, values, n_values) }
         }
 
         /// `fmi3GetBinary`: the model has no Binary variables.
@@ -471,97 +191,6 @@ macro_rules! export_fmi3 {
             }
         }
 
-        /// `fmi3GetNumberOfVariableDependencies`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3GetNumberOfVariableDependencies(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            _value_reference: $crate::fmi3::ffi::fmi3ValueReference,
-            _n_dependencies: *mut usize,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe {
-                $crate::ffi3::unsupported::<$model>(
-                    c,
-                    "fmi3GetNumberOfVariableDependencies",
-                    "the dependencies are declared in the <ModelStructure> of modelDescription.xml",
-                )
-            }
-        }
-
-        /// `fmi3GetVariableDependencies`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3GetVariableDependencies(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            _dependent: $crate::fmi3::ffi::fmi3ValueReference,
-            _element_indices_of_dependent: *mut usize,
-            _independents: *mut $crate::fmi3::ffi::fmi3ValueReference,
-            _element_indices_of_independents: *mut usize,
-            _dependency_kinds: *mut $crate::fmi3::ffi::fmi3DependencyKind,
-            _n_dependencies: usize,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe {
-                $crate::ffi3::unsupported::<$model>(
-                    c,
-                    "fmi3GetVariableDependencies",
-                    "the dependencies are declared in the <ModelStructure> of modelDescription.xml",
-                )
-            }
-        }
-
-        /// `fmi3GetFMUState`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3GetFMUState(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            state: *mut $crate::fmi3::ffi::fmi3FMUState,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe { $crate::ffi::get_fmu_state::<$model>(c, state) }
-        }
-
-        /// `fmi3SetFMUState`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3SetFMUState(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            state: $crate::fmi3::ffi::fmi3FMUState,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe { $crate::ffi::set_fmu_state::<$model>(c, state) }
-        }
-
-        /// `fmi3FreeFMUState`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3FreeFMUState(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            state: *mut $crate::fmi3::ffi::fmi3FMUState,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe { $crate::ffi::free_fmu_state::<$model>(c, state) }
-        }
-
-        /// `fmi3SerializedFMUStateSize`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3SerializedFMUStateSize(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            state: $crate::fmi3::ffi::fmi3FMUState,
-            size: *mut usize,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe { $crate::ffi::serialized_fmu_state_size::<$model>(c, state, size) }
-        }
-
         /// `fmi3SerializeFMUState`.
         ///
         /// # Safety
@@ -588,307 +217,6 @@ macro_rules! export_fmi3 {
             state: *mut $crate::fmi3::ffi::fmi3FMUState,
         ) -> $crate::fmi3::ffi::fmi3Status {
             unsafe { $crate::ffi::deserialize_fmu_state::<$model>(c, bytes.cast(), size, state) }
-        }
-
-        /// `fmi3GetDirectionalDerivative`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            unknowns: *const $crate::fmi3::ffi::fmi3ValueReference,
-            n_unknowns: usize,
-            knowns: *const $crate::fmi3::ffi::fmi3ValueReference,
-            n_knowns: usize,
-            seed: *const $crate::fmi3::ffi::fmi3Float64,
-            n_seed: usize,
-            sensitivity: *mut $crate::fmi3::ffi::fmi3Float64,
-            n_sensitivity: usize,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe {
-                $crate::ffi3::get_directional_derivative::<$model>(
-                    c,
-                    unknowns,
-                    n_unknowns,
-                    knowns,
-                    n_knowns,
-                    seed,
-                    n_seed,
-                    sensitivity,
-                    n_sensitivity,
-                )
-            }
-        }
-
-        /// `fmi3GetAdjointDerivative`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3GetAdjointDerivative(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            unknowns: *const $crate::fmi3::ffi::fmi3ValueReference,
-            n_unknowns: usize,
-            knowns: *const $crate::fmi3::ffi::fmi3ValueReference,
-            n_knowns: usize,
-            seed: *const $crate::fmi3::ffi::fmi3Float64,
-            n_seed: usize,
-            sensitivity: *mut $crate::fmi3::ffi::fmi3Float64,
-            n_sensitivity: usize,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe {
-                $crate::ffi3::get_adjoint_derivative::<$model>(
-                    c,
-                    unknowns,
-                    n_unknowns,
-                    knowns,
-                    n_knowns,
-                    seed,
-                    n_seed,
-                    sensitivity,
-                    n_sensitivity,
-                )
-            }
-        }
-
-        /// `fmi3GetIntervalDecimal`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3GetIntervalDecimal(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            vr: *const $crate::fmi3::ffi::fmi3ValueReference,
-            _nvr: usize,
-            _intervals: *mut $crate::fmi3::ffi::fmi3Float64,
-            _qualifiers: *mut $crate::fmi3::ffi::fmi3IntervalQualifier,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe {
-                $crate::ffi3::unsupported::<$model>(
-                    c,
-                    "fmi3GetIntervalDecimal",
-                    "the model has no clocks",
-                )
-            }
-        }
-
-        /// `fmi3GetIntervalFraction`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3GetIntervalFraction(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            vr: *const $crate::fmi3::ffi::fmi3ValueReference,
-            _nvr: usize,
-            _counters: *mut $crate::fmi3::ffi::fmi3UInt64,
-            _resolutions: *mut $crate::fmi3::ffi::fmi3UInt64,
-            _qualifiers: *mut $crate::fmi3::ffi::fmi3IntervalQualifier,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe {
-                $crate::ffi3::unsupported::<$model>(
-                    c,
-                    "fmi3GetIntervalFraction",
-                    "the model has no clocks",
-                )
-            }
-        }
-
-        /// `fmi3GetShiftDecimal`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3GetShiftDecimal(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            vr: *const $crate::fmi3::ffi::fmi3ValueReference,
-            _nvr: usize,
-            _shifts: *mut $crate::fmi3::ffi::fmi3Float64,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe {
-                $crate::ffi3::unsupported::<$model>(
-                    c,
-                    "fmi3GetShiftDecimal",
-                    "the model has no clocks",
-                )
-            }
-        }
-
-        /// `fmi3GetShiftFraction`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3GetShiftFraction(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            vr: *const $crate::fmi3::ffi::fmi3ValueReference,
-            _nvr: usize,
-            _counters: *mut $crate::fmi3::ffi::fmi3UInt64,
-            _resolutions: *mut $crate::fmi3::ffi::fmi3UInt64,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe {
-                $crate::ffi3::unsupported::<$model>(
-                    c,
-                    "fmi3GetShiftFraction",
-                    "the model has no clocks",
-                )
-            }
-        }
-
-        /// `fmi3SetIntervalDecimal`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3SetIntervalDecimal(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            vr: *const $crate::fmi3::ffi::fmi3ValueReference,
-            _nvr: usize,
-            _intervals: *const $crate::fmi3::ffi::fmi3Float64,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe {
-                $crate::ffi3::unsupported::<$model>(
-                    c,
-                    "fmi3SetIntervalDecimal",
-                    "the model has no clocks",
-                )
-            }
-        }
-
-        /// `fmi3SetIntervalFraction`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3SetIntervalFraction(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            vr: *const $crate::fmi3::ffi::fmi3ValueReference,
-            _nvr: usize,
-            _counters: *const $crate::fmi3::ffi::fmi3UInt64,
-            _resolutions: *const $crate::fmi3::ffi::fmi3UInt64,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe {
-                $crate::ffi3::unsupported::<$model>(
-                    c,
-                    "fmi3SetIntervalFraction",
-                    "the model has no clocks",
-                )
-            }
-        }
-
-        /// `fmi3SetShiftDecimal`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3SetShiftDecimal(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            vr: *const $crate::fmi3::ffi::fmi3ValueReference,
-            _nvr: usize,
-            _shifts: *const $crate::fmi3::ffi::fmi3Float64,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe {
-                $crate::ffi3::unsupported::<$model>(
-                    c,
-                    "fmi3SetShiftDecimal",
-                    "the model has no clocks",
-                )
-            }
-        }
-
-        /// `fmi3SetShiftFraction`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3SetShiftFraction(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            vr: *const $crate::fmi3::ffi::fmi3ValueReference,
-            _nvr: usize,
-            _counters: *const $crate::fmi3::ffi::fmi3UInt64,
-            _resolutions: *const $crate::fmi3::ffi::fmi3UInt64,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe {
-                $crate::ffi3::unsupported::<$model>(
-                    c,
-                    "fmi3SetShiftFraction",
-                    "the model has no clocks",
-                )
-            }
-        }
-
-        /// `fmi3UpdateDiscreteStates`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            discrete_states_need_update: *mut $crate::fmi3::ffi::fmi3Boolean,
-            terminate_simulation: *mut $crate::fmi3::ffi::fmi3Boolean,
-            nominals_changed: *mut $crate::fmi3::ffi::fmi3Boolean,
-            values_changed: *mut $crate::fmi3::ffi::fmi3Boolean,
-            next_event_time_defined: *mut $crate::fmi3::ffi::fmi3Boolean,
-            next_event_time: *mut $crate::fmi3::ffi::fmi3Float64,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe {
-                $crate::ffi3::update_discrete_states::<$model>(
-                    c,
-                    discrete_states_need_update,
-                    terminate_simulation,
-                    nominals_changed,
-                    values_changed,
-                    next_event_time_defined,
-                    next_event_time,
-                )
-            }
-        }
-
-        /// `fmi3CompletedIntegratorStep`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3CompletedIntegratorStep(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            no_set_fmu_state_prior_to_current_point: $crate::fmi3::ffi::fmi3Boolean,
-            enter_event_mode: *mut $crate::fmi3::ffi::fmi3Boolean,
-            terminate_simulation: *mut $crate::fmi3::ffi::fmi3Boolean,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe {
-                $crate::ffi3::completed_integrator_step::<$model>(
-                    c,
-                    no_set_fmu_state_prior_to_current_point,
-                    enter_event_mode,
-                    terminate_simulation,
-                )
-            }
-        }
-
-        /// `fmi3SetTime`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3SetTime(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            time: $crate::fmi3::ffi::fmi3Float64,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe { $crate::ffi::set_time::<$model>(c, time) }
-        }
-
-        /// `fmi3SetContinuousStates`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3SetContinuousStates(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            x: *const $crate::fmi3::ffi::fmi3Float64,
-            nx: usize,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe { $crate::ffi::set_continuous_states::<$model>(c, x, nx) }
         }
 
         /// `fmi3GetContinuousStateDerivatives`.
@@ -951,19 +279,6 @@ macro_rules! export_fmi3 {
             }
         }
 
-        /// `fmi3GetEventIndicators`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3GetEventIndicators(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            values: *mut $crate::fmi3::ffi::fmi3Float64,
-            n: usize,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe { $crate::ffi::get_event_indicators::<$model>(c, values, n) }
-        }
-
         /// `fmi3GetNumberOfEventIndicators`.
         ///
         /// # Safety
@@ -1000,74 +315,267 @@ macro_rules! export_fmi3 {
             }
         }
 
-        /// `fmi3GetOutputDerivatives`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3GetOutputDerivatives(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            vr: *const $crate::fmi3::ffi::fmi3ValueReference,
-            _nvr: usize,
-            _orders: *const $crate::fmi3::ffi::fmi3Int32,
-            _values: *mut $crate::fmi3::ffi::fmi3Float64,
-            _n_values: usize,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe {
-                $crate::ffi3::unsupported::<$model>(
-                    c,
-                    "fmi3GetOutputDerivatives",
-                    "maxOutputDerivativeOrder is 0",
-                )
-            }
+        $crate::__fmi3_forward! {
+            $model;
+            fmi3SetDebugLogging(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                logging_on: $crate::fmi3::ffi::fmi3Boolean,
+                n_categories: usize,
+                categories: *const $crate::fmi3::ffi::fmi3String
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi3::set_debug_logging;
+            fmi3InstantiateModelExchange(
+                instance_name: $crate::fmi3::ffi::fmi3String,
+                instantiation_token: $crate::fmi3::ffi::fmi3String,
+                resource_path: $crate::fmi3::ffi::fmi3String,
+                visible: $crate::fmi3::ffi::fmi3Boolean,
+                logging_on: $crate::fmi3::ffi::fmi3Boolean,
+                environment: $crate::fmi3::ffi::fmi3InstanceEnvironment,
+                log_message: Option<$crate::fmi3::ffi::fmi3LogMessageCallback>
+            ) -> $crate::fmi3::ffi::fmi3Instance => ffi3::instantiate_model_exchange;
+            fmi3InstantiateCoSimulation(
+                instance_name: $crate::fmi3::ffi::fmi3String,
+                instantiation_token: $crate::fmi3::ffi::fmi3String,
+                resource_path: $crate::fmi3::ffi::fmi3String,
+                visible: $crate::fmi3::ffi::fmi3Boolean,
+                logging_on: $crate::fmi3::ffi::fmi3Boolean,
+                event_mode_used: $crate::fmi3::ffi::fmi3Boolean,
+                early_return_allowed: $crate::fmi3::ffi::fmi3Boolean,
+                required_intermediate_variables: *const $crate::fmi3::ffi::fmi3ValueReference,
+                n_required_intermediate_variables: usize,
+                environment: $crate::fmi3::ffi::fmi3InstanceEnvironment,
+                log_message: Option<$crate::fmi3::ffi::fmi3LogMessageCallback>,
+                intermediate_update: Option<$crate::fmi3::ffi::fmi3IntermediateUpdateCallback>
+            ) -> $crate::fmi3::ffi::fmi3Instance => ffi3::instantiate_co_simulation;
+            fmi3EnterInitializationMode(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                tolerance_defined: $crate::fmi3::ffi::fmi3Boolean,
+                tolerance: $crate::fmi3::ffi::fmi3Float64,
+                start_time: $crate::fmi3::ffi::fmi3Float64,
+                stop_time_defined: $crate::fmi3::ffi::fmi3Boolean,
+                stop_time: $crate::fmi3::ffi::fmi3Float64
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi3::enter_initialization_mode;
+            fmi3ExitInitializationMode(
+                c: $crate::fmi3::ffi::fmi3Instance
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi::exit_initialization_mode;
+            fmi3EnterEventMode(
+                c: $crate::fmi3::ffi::fmi3Instance
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi::enter_event_mode;
+            fmi3Terminate(
+                c: $crate::fmi3::ffi::fmi3Instance
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi::terminate;
+            fmi3Reset(
+                c: $crate::fmi3::ffi::fmi3Instance
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi::reset;
+            fmi3EnterContinuousTimeMode(
+                c: $crate::fmi3::ffi::fmi3Instance
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi::enter_continuous_time_mode;
+            fmi3EnterStepMode(
+                c: $crate::fmi3::ffi::fmi3Instance
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi3::enter_step_mode;
+            fmi3GetInt32(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                vr: *const $crate::fmi3::ffi::fmi3ValueReference,
+                nvr: usize,
+                values: *mut $crate::fmi3::ffi::fmi3Int32,
+                n_values: usize
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi3::get_int32;
+            fmi3GetBoolean(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                vr: *const $crate::fmi3::ffi::fmi3ValueReference,
+                nvr: usize,
+                values: *mut $crate::fmi3::ffi::fmi3Boolean,
+                n_values: usize
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi3::get_boolean;
+            fmi3SetFloat64(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                vr: *const $crate::fmi3::ffi::fmi3ValueReference,
+                nvr: usize,
+                values: *const $crate::fmi3::ffi::fmi3Float64,
+                n_values: usize
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi3::set_float64;
+            fmi3SetInt32(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                vr: *const $crate::fmi3::ffi::fmi3ValueReference,
+                nvr: usize,
+                values: *const $crate::fmi3::ffi::fmi3Int32,
+                n_values: usize
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi3::set_int32;
+            fmi3SetBoolean(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                vr: *const $crate::fmi3::ffi::fmi3ValueReference,
+                nvr: usize,
+                values: *const $crate::fmi3::ffi::fmi3Boolean,
+                n_values: usize
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi3::set_boolean;
+            fmi3GetFMUState(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                state: *mut $crate::fmi3::ffi::fmi3FMUState
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi::get_fmu_state;
+            fmi3SetFMUState(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                state: $crate::fmi3::ffi::fmi3FMUState
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi::set_fmu_state;
+            fmi3FreeFMUState(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                state: *mut $crate::fmi3::ffi::fmi3FMUState
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi::free_fmu_state;
+            fmi3SerializedFMUStateSize(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                state: $crate::fmi3::ffi::fmi3FMUState,
+                size: *mut usize
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi::serialized_fmu_state_size;
+            fmi3GetDirectionalDerivative(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                unknowns: *const $crate::fmi3::ffi::fmi3ValueReference,
+                n_unknowns: usize,
+                knowns: *const $crate::fmi3::ffi::fmi3ValueReference,
+                n_knowns: usize,
+                seed: *const $crate::fmi3::ffi::fmi3Float64,
+                n_seed: usize,
+                sensitivity: *mut $crate::fmi3::ffi::fmi3Float64,
+                n_sensitivity: usize
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi3::get_directional_derivative;
+            fmi3GetAdjointDerivative(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                unknowns: *const $crate::fmi3::ffi::fmi3ValueReference,
+                n_unknowns: usize,
+                knowns: *const $crate::fmi3::ffi::fmi3ValueReference,
+                n_knowns: usize,
+                seed: *const $crate::fmi3::ffi::fmi3Float64,
+                n_seed: usize,
+                sensitivity: *mut $crate::fmi3::ffi::fmi3Float64,
+                n_sensitivity: usize
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi3::get_adjoint_derivative;
+            fmi3UpdateDiscreteStates(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                discrete_states_need_update: *mut $crate::fmi3::ffi::fmi3Boolean,
+                terminate_simulation: *mut $crate::fmi3::ffi::fmi3Boolean,
+                nominals_changed: *mut $crate::fmi3::ffi::fmi3Boolean,
+                values_changed: *mut $crate::fmi3::ffi::fmi3Boolean,
+                next_event_time_defined: *mut $crate::fmi3::ffi::fmi3Boolean,
+                next_event_time: *mut $crate::fmi3::ffi::fmi3Float64
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi3::update_discrete_states;
+            fmi3CompletedIntegratorStep(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                no_set_fmu_state_prior_to_current_point: $crate::fmi3::ffi::fmi3Boolean,
+                enter_event_mode: *mut $crate::fmi3::ffi::fmi3Boolean,
+                terminate_simulation: *mut $crate::fmi3::ffi::fmi3Boolean
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi3::completed_integrator_step;
+            fmi3SetTime(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                time: $crate::fmi3::ffi::fmi3Float64
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi::set_time;
+            fmi3SetContinuousStates(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                x: *const $crate::fmi3::ffi::fmi3Float64,
+                nx: usize
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi::set_continuous_states;
+            fmi3GetEventIndicators(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                values: *mut $crate::fmi3::ffi::fmi3Float64,
+                n: usize
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi::get_event_indicators;
+            fmi3DoStep(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                current_communication_point: $crate::fmi3::ffi::fmi3Float64,
+                communication_step_size: $crate::fmi3::ffi::fmi3Float64,
+                no_set_fmu_state_prior_to_current_point: $crate::fmi3::ffi::fmi3Boolean,
+                event_handling_needed: *mut $crate::fmi3::ffi::fmi3Boolean,
+                terminate_simulation: *mut $crate::fmi3::ffi::fmi3Boolean,
+                early_return: *mut $crate::fmi3::ffi::fmi3Boolean,
+                last_successful_time: *mut $crate::fmi3::ffi::fmi3Float64
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi3::do_step;
         }
 
-        /// `fmi3DoStep`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3DoStep(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            current_communication_point: $crate::fmi3::ffi::fmi3Float64,
-            communication_step_size: $crate::fmi3::ffi::fmi3Float64,
-            no_set_fmu_state_prior_to_current_point: $crate::fmi3::ffi::fmi3Boolean,
-            event_handling_needed: *mut $crate::fmi3::ffi::fmi3Boolean,
-            terminate_simulation: *mut $crate::fmi3::ffi::fmi3Boolean,
-            early_return: *mut $crate::fmi3::ffi::fmi3Boolean,
-            last_successful_time: *mut $crate::fmi3::ffi::fmi3Float64,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe {
-                $crate::ffi3::do_step::<$model>(
-                    c,
-                    current_communication_point,
-                    communication_step_size,
-                    no_set_fmu_state_prior_to_current_point,
-                    event_handling_needed,
-                    terminate_simulation,
-                    early_return,
-                    last_successful_time,
-                )
-            }
-        }
-
-        /// `fmi3ActivateModelPartition`.
-        ///
-        /// # Safety
-        /// Arguments as the FMI 3.0 standard defines them.
-        #[unsafe(no_mangle)]
-        pub unsafe extern "C" fn fmi3ActivateModelPartition(
-            c: $crate::fmi3::ffi::fmi3Instance,
-            _clock_reference: $crate::fmi3::ffi::fmi3ValueReference,
-            _activation_time: $crate::fmi3::ffi::fmi3Float64,
-        ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe {
-                $crate::ffi3::unsupported::<$model>(
-                    c,
-                    "fmi3ActivateModelPartition",
-                    "the model has no Scheduled Execution interface",
-                )
-            }
+        $crate::__fmi3_unsupported! {
+            $model;
+            fmi3EnterConfigurationMode(
+                c: $crate::fmi3::ffi::fmi3Instance
+            ) => "the model has no structural parameters";
+            fmi3ExitConfigurationMode(
+                c: $crate::fmi3::ffi::fmi3Instance
+            ) => "the model has no structural parameters";
+            fmi3GetNumberOfVariableDependencies(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                _value_reference: $crate::fmi3::ffi::fmi3ValueReference,
+                _n_dependencies: *mut usize
+            ) => "the dependencies are declared in the <ModelStructure> of modelDescription.xml";
+            fmi3GetVariableDependencies(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                _dependent: $crate::fmi3::ffi::fmi3ValueReference,
+                _element_indices_of_dependent: *mut usize,
+                _independents: *mut $crate::fmi3::ffi::fmi3ValueReference,
+                _element_indices_of_independents: *mut usize,
+                _dependency_kinds: *mut $crate::fmi3::ffi::fmi3DependencyKind,
+                _n_dependencies: usize
+            ) => "the dependencies are declared in the <ModelStructure> of modelDescription.xml";
+            fmi3GetIntervalDecimal(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                _vr: *const $crate::fmi3::ffi::fmi3ValueReference,
+                _nvr: usize,
+                _intervals: *mut $crate::fmi3::ffi::fmi3Float64,
+                _qualifiers: *mut $crate::fmi3::ffi::fmi3IntervalQualifier
+            ) => "the model has no clocks";
+            fmi3GetIntervalFraction(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                _vr: *const $crate::fmi3::ffi::fmi3ValueReference,
+                _nvr: usize,
+                _counters: *mut $crate::fmi3::ffi::fmi3UInt64,
+                _resolutions: *mut $crate::fmi3::ffi::fmi3UInt64,
+                _qualifiers: *mut $crate::fmi3::ffi::fmi3IntervalQualifier
+            ) => "the model has no clocks";
+            fmi3GetShiftDecimal(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                _vr: *const $crate::fmi3::ffi::fmi3ValueReference,
+                _nvr: usize,
+                _shifts: *mut $crate::fmi3::ffi::fmi3Float64
+            ) => "the model has no clocks";
+            fmi3GetShiftFraction(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                _vr: *const $crate::fmi3::ffi::fmi3ValueReference,
+                _nvr: usize,
+                _counters: *mut $crate::fmi3::ffi::fmi3UInt64,
+                _resolutions: *mut $crate::fmi3::ffi::fmi3UInt64
+            ) => "the model has no clocks";
+            fmi3SetIntervalDecimal(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                _vr: *const $crate::fmi3::ffi::fmi3ValueReference,
+                _nvr: usize,
+                _intervals: *const $crate::fmi3::ffi::fmi3Float64
+            ) => "the model has no clocks";
+            fmi3SetIntervalFraction(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                _vr: *const $crate::fmi3::ffi::fmi3ValueReference,
+                _nvr: usize,
+                _counters: *const $crate::fmi3::ffi::fmi3UInt64,
+                _resolutions: *const $crate::fmi3::ffi::fmi3UInt64
+            ) => "the model has no clocks";
+            fmi3SetShiftDecimal(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                _vr: *const $crate::fmi3::ffi::fmi3ValueReference,
+                _nvr: usize,
+                _shifts: *const $crate::fmi3::ffi::fmi3Float64
+            ) => "the model has no clocks";
+            fmi3SetShiftFraction(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                _vr: *const $crate::fmi3::ffi::fmi3ValueReference,
+                _nvr: usize,
+                _counters: *const $crate::fmi3::ffi::fmi3UInt64,
+                _resolutions: *const $crate::fmi3::ffi::fmi3UInt64
+            ) => "the model has no clocks";
+            fmi3GetOutputDerivatives(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                _vr: *const $crate::fmi3::ffi::fmi3ValueReference,
+                _nvr: usize,
+                _orders: *const $crate::fmi3::ffi::fmi3Int32,
+                _values: *mut $crate::fmi3::ffi::fmi3Float64,
+                _n_values: usize
+            ) => "maxOutputDerivativeOrder is 0";
+            fmi3ActivateModelPartition(
+                c: $crate::fmi3::ffi::fmi3Instance,
+                _clock_reference: $crate::fmi3::ffi::fmi3ValueReference,
+                _activation_time: $crate::fmi3::ffi::fmi3Float64
+            ) => "the model has no Scheduled Execution interface";
         }
 
         $crate::fmi3::fmi3_functions!($crate::fmi3::assert_exports);
@@ -1125,6 +633,44 @@ macro_rules! __fmi3_no_values {
                         nvr,
                     )
                 }
+            }
+        )*
+    };
+}
+
+/// The functions of what the models do not have, for
+/// [`export_fmi3!`](crate::export_fmi3): each logs why and returns `fmi3Error`.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __fmi3_unsupported {
+    ($model:ty; $($name:ident($instance:ident: $it:ty $(, $arg:ident: $t:ty)*) => $why:literal;)*) => {
+        $(
+            #[doc = concat!("`", stringify!($name), "`: not supported (", $why, ").")]
+            ///
+            /// # Safety
+            /// Arguments as the FMI 3.0 standard defines them.
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn $name($instance: $it $(, $arg: $t)*) -> $crate::fmi3::ffi::fmi3Status {
+                unsafe { $crate::ffi3::unsupported::<$model>($instance, stringify!($name), $why) }
+            }
+        )*
+    };
+}
+
+/// The functions that forward their arguments unchanged to a generic body in
+/// [`crate::ffi`] or [`crate::ffi3`], for [`export_fmi3!`](crate::export_fmi3).
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __fmi3_forward {
+    ($model:ty; $($name:ident($($arg:ident: $t:ty),*) -> $ret:ty => $module:ident::$body:ident;)*) => {
+        $(
+            #[doc = concat!("`", stringify!($name), "`.")]
+            ///
+            /// # Safety
+            /// Arguments as the FMI 3.0 standard defines them.
+            #[unsafe(no_mangle)]
+            pub unsafe extern "C" fn $name($($arg: $t),*) -> $ret {
+                unsafe { $crate::$module::$body::<$model>($($arg),*) }
             }
         )*
     };

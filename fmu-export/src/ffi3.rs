@@ -329,6 +329,62 @@ pub unsafe fn get_float64<M: FmuModel>(
     }
 }
 
+/// A getter of scalars of type `T`: checks `nValues` and the pointers, refuses `time`
+/// (a Float64, so never of these types), then calls `get`.
+///
+/// # Safety
+/// Arguments as the FMI 3.0 standard defines them for `function`.
+#[allow(clippy::too_many_arguments)]
+unsafe fn get_scalars<M: FmuModel, T>(
+    c: fmi3Instance,
+    function: Function,
+    vr: *const fmi3ValueReference,
+    nvr: usize,
+    values: *mut T,
+    n_values: usize,
+    not_time: &str,
+    get: impl FnOnce(&Instance<M>, &[u32], &mut [T]) -> crate::Result,
+) -> fmi3Status {
+    unsafe {
+        call::<M>(c, function, |instance| {
+            let name = instance.name_of(function);
+            check_value_count(name, nvr, n_values)?;
+            let vrs = in_slice(vr, nvr, name, "valueReferences")?;
+            let values = out_slice(values, nvr, name, "values")?;
+            refuse_time::<M>(name, vrs, not_time)?;
+            get(instance, vrs, values)
+        })
+    }
+}
+
+/// A setter of scalars of type `T`: checks `nValues` and the pointers, refuses `time`
+/// (`why` says why), then calls `set`.
+///
+/// # Safety
+/// Arguments as the FMI 3.0 standard defines them for `function`.
+#[allow(clippy::too_many_arguments)]
+unsafe fn set_scalars<M: FmuModel, T>(
+    c: fmi3Instance,
+    function: Function,
+    vr: *const fmi3ValueReference,
+    nvr: usize,
+    values: *const T,
+    n_values: usize,
+    why: &str,
+    set: impl FnOnce(&mut Instance<M>, &[u32], &[T]) -> crate::Result,
+) -> fmi3Status {
+    unsafe {
+        call::<M>(c, function, |instance| {
+            let name = instance.name_of(function);
+            check_value_count(name, nvr, n_values)?;
+            let vrs = in_slice(vr, nvr, name, "valueReferences")?;
+            let values = in_slice(values, nvr, name, "values")?;
+            refuse_time::<M>(name, vrs, why)?;
+            set(instance, vrs, values)
+        })
+    }
+}
+
 /// `fmi3GetInt32`.
 ///
 /// # Safety
@@ -340,16 +396,18 @@ pub unsafe fn get_int32<M: FmuModel>(
     values: *mut fmi3Int32,
     n_values: usize,
 ) -> fmi3Status {
-    let function = Function::GetInteger;
+    let not_time = "is a Float64, not an Int32";
     unsafe {
-        call::<M>(c, function, |instance| {
-            let name = instance.name_of(function);
-            check_value_count(name, nvr, n_values)?;
-            let vrs = in_slice(vr, nvr, name, "valueReferences")?;
-            let values = out_slice(values, nvr, name, "values")?;
-            refuse_time::<M>(name, vrs, "is a Float64, not an Int32")?;
-            instance.get_integer(vrs, values)
-        })
+        get_scalars::<M, _>(
+            c,
+            Function::GetInteger,
+            vr,
+            nvr,
+            values,
+            n_values,
+            not_time,
+            |i, vrs, out| i.get_integer(vrs, out),
+        )
     }
 }
 
@@ -364,16 +422,18 @@ pub unsafe fn get_boolean<M: FmuModel>(
     values: *mut fmi3Boolean,
     n_values: usize,
 ) -> fmi3Status {
-    let function = Function::GetBoolean;
+    let not_time = "is a Float64, not a Boolean";
     unsafe {
-        call::<M>(c, function, |instance| {
-            let name = instance.name_of(function);
-            check_value_count(name, nvr, n_values)?;
-            let vrs = in_slice(vr, nvr, name, "valueReferences")?;
-            let values = out_slice(values, nvr, name, "values")?;
-            refuse_time::<M>(name, vrs, "is a Float64, not a Boolean")?;
-            instance.get_boolean(vrs, values)
-        })
+        get_scalars::<M, _>(
+            c,
+            Function::GetBoolean,
+            vr,
+            nvr,
+            values,
+            n_values,
+            not_time,
+            |i, vrs, out| i.get_boolean(vrs, out),
+        )
     }
 }
 
@@ -422,16 +482,18 @@ pub unsafe fn set_float64<M: FmuModel>(
     values: *const fmi3Float64,
     n_values: usize,
 ) -> fmi3Status {
-    let function = Function::SetReal;
+    let why = "an importer does not set";
     unsafe {
-        call::<M>(c, function, |instance| {
-            let name = instance.name_of(function);
-            check_value_count(name, nvr, n_values)?;
-            let vrs = in_slice(vr, nvr, name, "valueReferences")?;
-            let values = in_slice(values, nvr, name, "values")?;
-            refuse_time::<M>(name, vrs, "an importer does not set")?;
-            instance.set_real(vrs, values)
-        })
+        set_scalars::<M, _>(
+            c,
+            Function::SetReal,
+            vr,
+            nvr,
+            values,
+            n_values,
+            why,
+            |i, vrs, v| i.set_real(vrs, v),
+        )
     }
 }
 
@@ -446,16 +508,18 @@ pub unsafe fn set_int32<M: FmuModel>(
     values: *const fmi3Int32,
     n_values: usize,
 ) -> fmi3Status {
-    let function = Function::SetInteger;
+    let why = "is a Float64, not an Int32";
     unsafe {
-        call::<M>(c, function, |instance| {
-            let name = instance.name_of(function);
-            check_value_count(name, nvr, n_values)?;
-            let vrs = in_slice(vr, nvr, name, "valueReferences")?;
-            let values = in_slice(values, nvr, name, "values")?;
-            refuse_time::<M>(name, vrs, "is a Float64, not an Int32")?;
-            instance.set_integer(vrs, values)
-        })
+        set_scalars::<M, _>(
+            c,
+            Function::SetInteger,
+            vr,
+            nvr,
+            values,
+            n_values,
+            why,
+            |i, vrs, v| i.set_integer(vrs, v),
+        )
     }
 }
 
@@ -470,16 +534,18 @@ pub unsafe fn set_boolean<M: FmuModel>(
     values: *const fmi3Boolean,
     n_values: usize,
 ) -> fmi3Status {
-    let function = Function::SetBoolean;
+    let why = "is a Float64, not a Boolean";
     unsafe {
-        call::<M>(c, function, |instance| {
-            let name = instance.name_of(function);
-            check_value_count(name, nvr, n_values)?;
-            let vrs = in_slice(vr, nvr, name, "valueReferences")?;
-            let values = in_slice(values, nvr, name, "values")?;
-            refuse_time::<M>(name, vrs, "is a Float64, not a Boolean")?;
-            instance.set_boolean(vrs, values)
-        })
+        set_scalars::<M, _>(
+            c,
+            Function::SetBoolean,
+            vr,
+            nvr,
+            values,
+            n_values,
+            why,
+            |i, vrs, v| i.set_boolean(vrs, v),
+        )
     }
 }
 
@@ -519,19 +585,15 @@ pub unsafe fn get_directional_derivative<M: FmuModel>(
     sensitivity: *mut fmi3Float64,
     n_sensitivity: usize,
 ) -> fmi3Status {
-    let function = Function::GetDirectionalDerivative;
     unsafe {
-        call::<M>(c, function, |instance| {
-            let name = instance.name_of(function);
-            check_lengths(name, n_knowns, n_seed, n_unknowns, n_sensitivity)?;
-            let unknowns = in_slice(unknowns, n_unknowns, name, "unknowns")?;
-            let knowns = in_slice(knowns, n_knowns, name, "knowns")?;
-            refuse_time::<M>(name, knowns, "is not a known of these derivatives")?;
-            refuse_time::<M>(name, unknowns, "is not an unknown of these derivatives")?;
-            let seed = in_slice(seed, n_seed, name, "seed")?;
-            let sensitivity = out_slice(sensitivity, n_sensitivity, name, "sensitivity")?;
-            instance.directional_derivative(unknowns, knowns, seed, sensitivity)
-        })
+        partial_derivatives::<M>(
+            Function::GetDirectionalDerivative,
+            c,
+            (unknowns, n_unknowns),
+            (knowns, n_knowns),
+            (seed, n_seed),
+            (sensitivity, n_sensitivity),
+        )
     }
 }
 
@@ -551,18 +613,52 @@ pub unsafe fn get_adjoint_derivative<M: FmuModel>(
     sensitivity: *mut fmi3Float64,
     n_sensitivity: usize,
 ) -> fmi3Status {
-    let function = Function::GetAdjointDerivative;
+    unsafe {
+        partial_derivatives::<M>(
+            Function::GetAdjointDerivative,
+            c,
+            (unknowns, n_unknowns),
+            (knowns, n_knowns),
+            (seed, n_seed),
+            (sensitivity, n_sensitivity),
+        )
+    }
+}
+
+/// The body of both derivative functions: the directional derivative seeds the knowns
+/// and senses the unknowns, the adjoint the other way round.
+///
+/// # Safety
+/// Each pointer must be NULL or point to its count of elements.
+unsafe fn partial_derivatives<M: FmuModel>(
+    function: Function,
+    c: fmi3Instance,
+    (unknowns, n_unknowns): (*const fmi3ValueReference, usize),
+    (knowns, n_knowns): (*const fmi3ValueReference, usize),
+    (seed, n_seed): (*const fmi3Float64, usize),
+    (sensitivity, n_sensitivity): (*mut fmi3Float64, usize),
+) -> fmi3Status {
+    let adjoint = function == Function::GetAdjointDerivative;
     unsafe {
         call::<M>(c, function, |instance| {
             let name = instance.name_of(function);
-            check_lengths(name, n_unknowns, n_seed, n_knowns, n_sensitivity)?;
+            let (n_seeded, n_sensed) = if adjoint {
+                (n_unknowns, n_knowns)
+            } else {
+                (n_knowns, n_unknowns)
+            };
+            check_lengths(name, n_seeded, n_seed, n_sensed, n_sensitivity)?;
             let unknowns = in_slice(unknowns, n_unknowns, name, "unknowns")?;
             let knowns = in_slice(knowns, n_knowns, name, "knowns")?;
             refuse_time::<M>(name, knowns, "is not a known of these derivatives")?;
             refuse_time::<M>(name, unknowns, "is not an unknown of these derivatives")?;
             let seed = in_slice(seed, n_seed, name, "seed")?;
             let sensitivity = out_slice(sensitivity, n_sensitivity, name, "sensitivity")?;
-            instance.adjoint_derivative(unknowns, knowns, seed, sensitivity)
+            if adjoint {
+                instance.adjoint_derivative(unknowns, knowns, seed, sensitivity)
+            } else {
+                instance.directional_derivative(unknowns, knowns, seed, sensitivity)
+            }
         })
     }
 }

@@ -11,8 +11,8 @@ use quick_xml::Writer;
 use quick_xml::events::{BytesDecl, BytesText, Event};
 
 use crate::{
-    Causality, DefaultExperiment, Initial, Kind, ModelInfo, ScalarVariable, UnitDefinition,
-    Variability, format_real, guid, unit_definition,
+    Causality, DefaultExperiment, Initial, Kind, LogCategory, ModelInfo, ScalarVariable,
+    UnitDefinition, Variability, format_real, guid, unit_definition,
 };
 
 /// Why a variable table cannot be turned into a valid modelDescription.
@@ -624,17 +624,7 @@ fn write_document<M>(
         ("modelName", info.model_name.into()),
         ("guid", guid(info, variables)),
     ];
-    for (key, value) in [
-        ("description", info.description),
-        ("author", info.author),
-        ("version", info.version),
-        ("generationTool", info.generation_tool),
-    ] {
-        if !value.is_empty() {
-            root.push((key, value.into()));
-        }
-    }
-    root.push(("variableNamingConvention", "flat".into()));
+    push_model_attributes(&mut root, info);
     root.push(("numberOfEventIndicators", "0".into()));
 
     w.create_element("fmiModelDescription")
@@ -681,18 +671,8 @@ fn write_document<M>(
                 empty(w, "CoSimulation", &attrs)?;
             }
             write_units(w, s)?;
-            write_log_categories(w, info)?;
-            if let Some(e) = &info.default_experiment {
-                let mut attrs: Attrs = vec![
-                    ("startTime", format_real(e.start_time)),
-                    ("stopTime", format_real(e.stop_time)),
-                ];
-                if let Some(t) = e.tolerance {
-                    attrs.push(("tolerance", format_real(t)));
-                }
-                attrs.push(("stepSize", format_real(e.step_size)));
-                empty(w, "DefaultExperiment", &attrs)?;
-            }
+            write_log_categories(w, info.log_categories)?;
+            write_default_experiment(w, info)?;
             w.create_element("ModelVariables")
                 .write_inner_content(|w| {
                     for (i, v) in variables.iter().enumerate() {
@@ -739,13 +719,46 @@ fn write_units(w: &mut Writer<Vec<u8>>, s: &Structure) -> io::Result<()> {
     Ok(())
 }
 
+/// The root attributes after the identity, as both standards spell them: the
+/// non-empty `description`, `author`, `version` and `generationTool`, and
+/// `variableNamingConvention`.
+fn push_model_attributes(root: &mut Attrs, info: &ModelInfo) {
+    for (key, value) in [
+        ("description", info.description),
+        ("author", info.author),
+        ("version", info.version),
+        ("generationTool", info.generation_tool),
+    ] {
+        if !value.is_empty() {
+            root.push((key, value.into()));
+        }
+    }
+    root.push(("variableNamingConvention", "flat".into()));
+}
+
+/// `<DefaultExperiment>`, when the model has one (the same in both standards).
+fn write_default_experiment(w: &mut Writer<Vec<u8>>, info: &ModelInfo) -> io::Result<()> {
+    if let Some(e) = &info.default_experiment {
+        let mut attrs: Attrs = vec![
+            ("startTime", format_real(e.start_time)),
+            ("stopTime", format_real(e.stop_time)),
+        ];
+        if let Some(t) = e.tolerance {
+            attrs.push(("tolerance", format_real(t)));
+        }
+        attrs.push(("stepSize", format_real(e.step_size)));
+        empty(w, "DefaultExperiment", &attrs)?;
+    }
+    Ok(())
+}
+
 /// `<LogCategories>`; omitted when there are none.
-fn write_log_categories(w: &mut Writer<Vec<u8>>, info: &ModelInfo) -> io::Result<()> {
-    if info.log_categories.is_empty() {
+fn write_log_categories(w: &mut Writer<Vec<u8>>, categories: &[LogCategory]) -> io::Result<()> {
+    if categories.is_empty() {
         return Ok(());
     }
     w.create_element("LogCategories").write_inner_content(|w| {
-        for c in info.log_categories {
+        for c in categories {
             let mut attrs: Attrs = vec![("name", c.name.into())];
             if !c.description.is_empty() {
                 attrs.push(("description", c.description.into()));

@@ -18,7 +18,6 @@
 //!   reference after the table's last, so every table row keeps its value reference.
 
 use super::*;
-use crate::LogCategory;
 
 /// The name of the independent variable the FMI 3.0 view adds.
 pub const TIME_NAME: &str = "time";
@@ -71,17 +70,7 @@ fn write_document<M>(
         ("modelName", info.model_name.into()),
         ("instantiationToken", guid(info, variables)),
     ];
-    for (key, value) in [
-        ("description", info.description),
-        ("author", info.author),
-        ("version", info.version),
-        ("generationTool", info.generation_tool),
-    ] {
-        if !value.is_empty() {
-            root.push((key, value.into()));
-        }
-    }
-    root.push(("variableNamingConvention", "flat".into()));
+    push_model_attributes(&mut root, info);
 
     w.create_element("fmiModelDescription")
         .with_attributes(root.iter().map(|(k, v)| (*k, v.as_str())))
@@ -136,18 +125,8 @@ fn write_document<M>(
                 empty(w, "CoSimulation", &attrs)?;
             }
             write_units(w, s)?;
-            write_categories(w, log_categories)?;
-            if let Some(e) = &info.default_experiment {
-                let mut attrs: Attrs = vec![
-                    ("startTime", format_real(e.start_time)),
-                    ("stopTime", format_real(e.stop_time)),
-                ];
-                if let Some(t) = e.tolerance {
-                    attrs.push(("tolerance", format_real(t)));
-                }
-                attrs.push(("stepSize", format_real(e.step_size)));
-                empty(w, "DefaultExperiment", &attrs)?;
-            }
+            write_log_categories(w, log_categories)?;
+            write_default_experiment(w, info)?;
             w.create_element("ModelVariables")
                 .write_inner_content(|w| {
                     let time: Attrs = vec![
@@ -172,23 +151,6 @@ fn write_document<M>(
     let mut bytes = w.into_inner();
     bytes.push(b'\n');
     Ok(bytes)
-}
-
-fn write_categories(w: &mut Writer<Vec<u8>>, categories: &[LogCategory]) -> io::Result<()> {
-    if categories.is_empty() {
-        return Ok(());
-    }
-    w.create_element("LogCategories").write_inner_content(|w| {
-        for c in categories {
-            let mut attrs: Attrs = vec![("name", c.name.into())];
-            if !c.description.is_empty() {
-                attrs.push(("description", c.description.into()));
-            }
-            empty(w, "Category", &attrs)?;
-        }
-        Ok(())
-    })?;
-    Ok(())
 }
 
 /// One variable: its type element carries every attribute.
