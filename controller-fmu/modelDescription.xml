@@ -57,7 +57,7 @@
       <Real unit="m" start="0.0"/>
     </ScalarVariable>
     <!-- Index for next variable = 3 -->
-    <ScalarVariable name="u" valueReference="2" description="control voltage applied at this sample: computed from the inputs set now and the sample stored by the previous fmi2DoStep (delayed by delay_samples, saturated at u_limit)" causality="output" variability="continuous">
+    <ScalarVariable name="u" valueReference="2" description="control voltage applied at this sample: computed from the inputs set now and the sample stored by the previous communication step (delayed by delay_samples, saturated at u_limit)" causality="output" variability="continuous">
       <Real unit="V"/>
     </ScalarVariable>
     <!-- Index for next variable = 4 -->
@@ -101,7 +101,7 @@
       <Real unit="m/s2" start="9.8"/>
     </ScalarVariable>
     <!-- Index for next variable = 14 -->
-    <ScalarVariable name="sample_period" valueReference="13" description="sampling period; every fmi2DoStep must be exactly this long" causality="parameter" variability="fixed">
+    <ScalarVariable name="sample_period" valueReference="13" description="sampling period; every communication step must be exactly this long" causality="parameter" variability="fixed">
       <Real unit="s" start="0.02" min="1e-9"/>
     </ScalarVariable>
     <!-- Index for next variable = 15 -->

@@ -51,7 +51,7 @@
     <Float64 name="time" valueReference="16" description="simulation time, the independent variable" causality="independent" variability="continuous"/>
     <Float64 name="theta" valueReference="0" description="measured pendulum angle from the upward vertical" causality="input" variability="continuous" unit="rad" start="0.0"/>
     <Float64 name="z" valueReference="1" description="measured cart position" causality="input" variability="continuous" unit="m" start="0.0"/>
-    <Float64 name="u" valueReference="2" description="control voltage applied at this sample: computed from the inputs set now and the sample stored by the previous fmi2DoStep (delayed by delay_samples, saturated at u_limit)" causality="output" variability="continuous" unit="V"/>
+    <Float64 name="u" valueReference="2" description="control voltage applied at this sample: computed from the inputs set now and the sample stored by the previous communication step (delayed by delay_samples, saturated at u_limit)" causality="output" variability="continuous" unit="V"/>
     <Float64 name="theta_dot_est" valueReference="3" description="backward-difference estimate of the pendulum rate at this sample, (theta_k - theta_(k-1)) / sample_period; 0 at the first sample" causality="output" variability="continuous" unit="rad/s"/>
     <Float64 name="z_dot_est" valueReference="4" description="backward-difference estimate of the cart velocity at this sample, (z_k - z_(k-1)) / sample_period; 0 at the first sample" causality="output" variability="continuous" unit="m/s"/>
     <Boolean name="nonlinear" valueReference="5" description="true: the paper&apos;s nonlinear law (eqs 16-25); false: the linear law u = kp . x (eq 32)" causality="parameter" variability="fixed" start="true"/>
@@ -62,7 +62,7 @@
     <Float64 name="gain_scale" valueReference="10" description="multiplies all four gains (the experiment used about 1.2)" causality="parameter" variability="fixed" start="1.0"/>
     <Float64 name="beta" valueReference="11" description="beta = G/(M+m) of the model the nonlinear law was designed for (Table 1)" causality="parameter" variability="fixed" unit="m/s2/V" start="22.870370370370367"/>
     <Float64 name="g" valueReference="12" description="gravitational acceleration used by the nonlinear law" causality="parameter" variability="fixed" unit="m/s2" start="9.8"/>
-    <Float64 name="sample_period" valueReference="13" description="sampling period; every fmi2DoStep must be exactly this long" causality="parameter" variability="fixed" unit="s" min="1e-9" start="0.02"/>
+    <Float64 name="sample_period" valueReference="13" description="sampling period; every communication step must be exactly this long" causality="parameter" variability="fixed" unit="s" min="1e-9" start="0.02"/>
     <Int32 name="delay_samples" valueReference="14" description="samples between computing u and applying it: 0 applies it at once, 1 is the one-sample delay of eq (30); u is 0 until the first delayed value arrives" causality="parameter" variability="fixed" min="0" max="1000" start="0"/>
     <Float64 name="u_limit" valueReference="15" description="symmetric saturation of u; 0 turns it off" causality="parameter" variability="fixed" unit="V" min="0.0" start="0.0"/>
   </ModelVariables>

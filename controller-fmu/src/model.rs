@@ -78,7 +78,7 @@ pub static VARIABLES: &[ScalarVariable<NonlinearController>] = &[
     ),
     Var::output(
         "u",
-        "control voltage applied at this sample: computed from the inputs set now and the sample stored by the previous fmi2DoStep (delayed by delay_samples, saturated at u_limit)",
+        "control voltage applied at this sample: computed from the inputs set now and the sample stored by the previous communication step (delayed by delay_samples, saturated at u_limit)",
         Kind::Real(RealVar::output(Some("V"), |c| c.sampler.applied_output(c.theta, c.z))),
     )
     .depending_on(&["theta", "z"])
@@ -150,7 +150,7 @@ pub static VARIABLES: &[ScalarVariable<NonlinearController>] = &[
     ),
     Var::parameter(
         "sample_period",
-        "sampling period; every fmi2DoStep must be exactly this long",
+        "sampling period; every communication step must be exactly this long",
         Kind::Real(
             RealVar::<NonlinearController>::settable(Some("s"), 0.02, |c| c.config.sample_period, |c, v| {
                 c.configure(|cfg| cfg.sample_period = v)
@@ -189,7 +189,7 @@ const EQUATIONS_HTML: &str = r#"<p>Only <code>theta</code> and <code>z</code> ar
 <p>Nonlinear law (<code>nonlinear = true</code>), eqs (16)-(25) with <code>k1 = -beta kp1</code>, <code>k2 = -beta kp2</code>, <code>k3 = -kp3</code>, <code>k4 = -kp4</code>, <code>q = 1/beta</code>:</p>
 <pre>u = kp3 z + kp4 z_dot + (kp1 theta + kp2 theta_dot + (g sin(theta) - g theta) / beta) / cos(theta)</pre>
 <p>It equals the linear law to first order near upright and is undefined at <code>|theta| = pi/2</code>. The result is clamped to <code>[-u_limit, u_limit]</code> when <code>u_limit &gt; 0</code>.</p>
-<p>Sampling: at communication point <code>t_k</code> the master sets <code>theta</code> and <code>z</code> and reads <code>u</code>; <code>fmi2DoStep(t_k, sample_period)</code> stores them as the previous sample. With <code>delay_samples = d &gt; 0</code> the <code>u</code> read at sample <code>k</code> is the one computed at sample <code>k - d</code> (0 before that).</p>"#;
+<p>Sampling: at communication point <code>t_k</code> the master sets <code>theta</code> and <code>z</code> and reads <code>u</code>; the communication step from <code>t_k</code> (<code>fmi2DoStep</code> or <code>fmi3DoStep</code>, of length <code>sample_period</code>) stores them as the previous sample. With <code>delay_samples = d &gt; 0</code> the <code>u</code> read at sample <code>k</code> is the one computed at sample <code>k - d</code> (0 before that).</p>"#;
 
 /// Everything about the controller FMU that is not a variable.
 pub static INFO: ModelInfo = ModelInfo {

@@ -385,7 +385,7 @@ const EQUATIONS_HTML: &str = r#"<p>State <code>x = [theta, theta_dot, z, z_dot]<
 <p>Eqs (5) and (7) are solved together as a 2x2 linear system in <code>(z_dd, theta_dd)</code> with mass matrix <code>[[M+m, m l cos(theta)], [m l cos(theta), J + m l^2]]</code>.</p>
 <p>Decoupled cart, eq (6) (<code>coupled = false</code>):</p>
 <pre>z_dd = -alpha z_dot + beta u,   alpha = F/(M+m),  beta = G/(M+m)</pre>
-<p><code>fmi2DoStep(t, h)</code> integrates from <code>t</code> to <code>t + h</code> with <code>u</code> held constant, in equal fixed sub-steps no longer than <code>integrator_step</code>. If the state stops being finite the step returns <code>fmi2Discard</code> and the FMU keeps its state from the start of the step.</p>
+<p>A communication step (<code>fmi2DoStep</code> or <code>fmi3DoStep</code>) from <code>t</code> of length <code>h</code> integrates from <code>t</code> to <code>t + h</code> with <code>u</code> held constant, in equal fixed sub-steps no longer than <code>integrator_step</code>. If the state stops being finite the step returns <code>fmi2Discard</code> (FMI 2.0) or <code>fmi3Discard</code> with <code>terminateSimulation</code> (FMI 3.0), and the FMU keeps its state from the start of the step.</p>
 <p>Encoders: <code>theta_enc = trunc(theta / theta_resolution) theta_resolution</code>, likewise <code>z_enc</code>.</p>"#;
 
 /// Everything about the plant FMU that is not a variable.
