@@ -132,6 +132,8 @@ pub struct BenchReport {
     pub fmi: Timing,
     /// The 501 points of `fmi` alone (exchange and step), instances initialized.
     pub fmi_stepping: Timing,
+    /// As `fmi`, through the FMI 3.0 builds of both FMUs (`target/fmu/fmi3/`).
+    pub fmi3: Timing,
     /// Through the FMUs, MCAP into memory (JSON messages).
     pub fmi_mcap: Timing,
     /// Through the FMUs, MCAP into memory (protobuf messages).
@@ -196,6 +198,8 @@ pub struct Samples {
     pub direct_back_to_back: Vec<f64>,
     /// See [`BenchReport::fmi_back_to_back`].
     pub fmi_back_to_back: Vec<f64>,
+    /// See [`BenchReport::fmi3`].
+    pub fmi3: Vec<f64>,
 }
 
 /// A ratio of medians and the ratio of minima.
@@ -248,6 +252,11 @@ impl BenchReport {
         Ratio::of(self.fmi_protobuf, self.fmi)
     }
 
+    /// The closed loop through the FMI 3.0 builds over the FMI 2.0 builds.
+    pub fn fmi3_over_fmi2(&self) -> Ratio {
+        Ratio::of(self.fmi3, self.fmi)
+    }
+
     /// The MCAP observer over the bare `mcap` loop writing the same bytes, JSON.
     pub fn observer_over_bare_json(&self) -> Ratio {
         Ratio::of(self.observer_json, self.bare_mcap_json)
@@ -270,6 +279,7 @@ impl BenchReport {
             protobuf_over_fmi: Ratio,
             observer_over_bare_json: Ratio,
             observer_over_bare_protobuf: Ratio,
+            fmi3_over_fmi2: Ratio,
         }
         #[derive(Serialize)]
         struct Json<'a> {
@@ -288,6 +298,7 @@ impl BenchReport {
                 protobuf_over_fmi: self.protobuf_over_fmi(),
                 observer_over_bare_json: self.observer_over_bare_json(),
                 observer_over_bare_protobuf: self.observer_over_bare_protobuf(),
+                fmi3_over_fmi2: self.fmi3_over_fmi2(),
             },
         };
         serde_json::to_string_pretty(&json).unwrap_or_default()
@@ -306,6 +317,7 @@ impl BenchReport {
         let rows = [
             ("direct: pendulum-model in-process, no FMI", self.direct),
             ("FMI: through the FMUs, no logging", self.fmi),
+            ("FMI 3.0: the FMI 3.0 builds, no logging", self.fmi3),
             (
                 "  of which the 501 points (exchange + step)",
                 self.fmi_stepping,
@@ -387,6 +399,11 @@ impl BenchReport {
                 "MCAP observer / bare mcap loop, protobuf",
                 self.observer_over_bare_protobuf(),
                 targets::OBSERVER_OVER_BARE_MCAP,
+            ),
+            (
+                "FMI 3.0 builds / FMI 2.0 builds",
+                self.fmi3_over_fmi2(),
+                targets::FMI3_OVER_FMI2,
             ),
         ] {
             let _ = writeln!(
@@ -788,6 +805,24 @@ pub fn run(options: &BenchOptions) -> Result<BenchReport> {
         fmus.push(Fmu::open(&scenario.base_dir.join(&entry.path))?);
     }
     let (trajectory, mut fmus) = check_trajectory(&scenario, fmus)?;
+    // The same scenario through the FMI 3.0 builds, which must give the same numbers.
+    let scenario3 = Scenario::from_toml_str(
+        &crate::scenario::BUILTIN_TOML.replace("target/fmu/", "target/fmu/fmi3/"),
+        &options.base_dir,
+        Path::new("<built-in scenario, FMI 3.0 builds>"),
+    )?;
+    let mut fmus3 = Vec::new();
+    for entry in scenario3.fmus.values() {
+        fmus3.push(Fmu::open(&scenario3.base_dir.join(&entry.path))?);
+    }
+    let (trajectory3, back) = check_trajectory(&scenario3, fmus3)?;
+    fmus3 = back;
+    if !trajectory3.bit_identical || trajectory3.points != trajectory.points {
+        return Err(bench_error(format!(
+            "the FMI 3.0 builds do not reproduce the direct loop bit for bit (max |diff| {:e})",
+            trajectory3.max_abs_diff
+        )));
+    }
 
     let temp = tempfile::tempdir().map_err(|e| harness::Error::io(std::env::temp_dir(), e))?;
     let mcap_path = temp.path().join("bench.mcap");
@@ -795,6 +830,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchReport> {
     let mut direct = Vec::with_capacity(options.runs);
     let mut fmi = Vec::with_capacity(options.runs);
     let mut fmi_stepping = Vec::with_capacity(options.runs);
+    let mut fmi3 = Vec::with_capacity(options.runs);
     let mut fmi_mcap = Vec::with_capacity(options.runs);
     let mut fmi_protobuf = Vec::with_capacity(options.runs);
     let mut observer = [
@@ -849,6 +885,11 @@ pub fn run(options: &BenchOptions) -> Result<BenchReport> {
             fmi.push(elapsed);
             fmi_stepping.push(stepped);
         }
+        let (elapsed, _, back) = timed_fmi_run(&scenario3, fmus3)?;
+        fmus3 = back;
+        if timed {
+            fmi3.push(elapsed);
+        }
 
         let (elapsed, bytes, back) = timed_mcap_run(&scenario, fmus, Encoding::Json)?;
         fmus = back;
@@ -891,6 +932,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchReport> {
     let (direct_back_to_back, fmi_back_to_back, fmus) =
         back_to_back(&scenario, grid, fmus, options.runs)?;
     drop(fmus);
+    drop(fmus3);
     let reference = reference.unwrap_or_default();
     let from_file = std::fs::read(&mcap_path).map_err(|e| harness::Error::io(&mcap_path, e))?;
     mcap_deterministic &= from_file == reference;
@@ -908,6 +950,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchReport> {
         direct: Timing::of(&direct),
         fmi: Timing::of(&fmi),
         fmi_stepping: Timing::of(&fmi_stepping),
+        fmi3: Timing::of(&fmi3),
         fmi_mcap: Timing::of(&fmi_mcap),
         fmi_protobuf: Timing::of(&fmi_protobuf),
         observer_json: Timing::of(&observer[0]),
@@ -933,6 +976,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchReport> {
             whole_run_mcap: seconds(&whole_mcap),
             direct_back_to_back: seconds(&direct_back_to_back),
             fmi_back_to_back: seconds(&fmi_back_to_back),
+            fmi3: seconds(&fmi3),
         },
         mcap_bytes: reference.len(),
         mcap_bytes_protobuf: protobuf_bytes.as_ref().map_or(0, Vec::len),

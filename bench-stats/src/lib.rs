@@ -18,6 +18,8 @@ pub mod targets {
     /// The MCAP observer over a bare `mcap` crate loop writing the same bytes with
     /// the same options, at most.
     pub const OBSERVER_OVER_BARE_MCAP: f64 = 1.25;
+    /// The closed loop through the FMI 3.0 builds over the FMI 2.0 builds, at most.
+    pub const FMI3_OVER_FMI2: f64 = 1.05;
 }
 
 /// The spread of one measurement, seconds per 10 s run.

@@ -38,7 +38,9 @@ use serde_json::Value;
 use super::{Result, build_cosim, package_fmus, python_venv, scale, workspace_root};
 
 // The study's targets; the rest, as in the README.
-use bench_stats::targets::{FMI_OVER_DIRECT, OBSERVER_OVER_BARE_MCAP, PROTOBUF_OVER_FMI};
+use bench_stats::targets::{
+    FMI_OVER_DIRECT, FMI3_OVER_FMI2, OBSERVER_OVER_BARE_MCAP, PROTOBUF_OVER_FMI,
+};
 
 const FMPY_OVER_FMI: f64 = 20.0;
 const PEAK_RSS_MB: f64 = 30.0;
@@ -448,6 +450,7 @@ struct Figures {
     direct: Timing,
     fmi: Timing,
     fmi_stepping: Timing,
+    fmi3: Timing,
     fmi_mcap: Timing,
     fmi_protobuf: Timing,
     observer_json: Timing,
@@ -530,6 +533,7 @@ impl Figures {
             observer_json: cosim("observer_json")?,
             bare_mcap_json: cosim("bare_mcap_json")?,
             observer_protobuf: cosim("observer_protobuf")?,
+            fmi3: cosim("fmi3")?,
             bare_mcap_protobuf: cosim("bare_mcap_protobuf")?,
             messages: same_number(reports, "messages")? as u64,
             mcap_bytes_protobuf: same_number(reports, "mcap_bytes_protobuf")? as u64,
@@ -610,6 +614,7 @@ fn print_table(
             "   of which the 501 points (exchange + step)",
             f.fmi_stepping,
         ),
+        ("2'. the same through the FMI 3.0 builds", f.fmi3),
         ("3. direct: pendulum-model in-process, no FMI", f.direct),
         (
             "4. FMPy: FMU2Slave loop on the same FMUs, no logging",
@@ -700,6 +705,11 @@ fn print_table(
             "MCAP observer / bare mcap loop, protobuf",
             ratio(f.observer_protobuf, f.bare_mcap_protobuf),
             OBSERVER_OVER_BARE_MCAP,
+        ),
+        (
+            "FMI 3.0 builds / FMI 2.0 builds (2'. / 2.)",
+            ratio(f.fmi3, f.fmi),
+            FMI3_OVER_FMI2,
         ),
     ] {
         println!(
