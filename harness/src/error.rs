@@ -125,9 +125,12 @@ pub enum Error {
         symbol: &'static str,
     },
 
-    /// `fmi2Instantiate` returned NULL (a GUID mismatch, for instance).
-    #[error("{instance}: fmi2Instantiate failed ({message})")]
+    /// `fmi2Instantiate` or `fmi3InstantiateCoSimulation` returned NULL (a GUID or
+    /// token mismatch, for instance).
+    #[error("{instance}: {call} failed ({message})")]
     Instantiate {
+        /// The function, `fmi2Instantiate` or `fmi3Instantiate...`.
+        call: &'static str,
         /// The instance name.
         instance: String,
         /// The FMU's last log message, or a hint.
@@ -135,7 +138,7 @@ pub enum Error {
     },
 
     /// An FMI call returned `fmi2Discard`, `fmi2Error`, `fmi2Fatal` or `fmi2Pending`.
-    #[error("{instance}: {call} returned {status}{}: {message}", at_time(*time_ns))]
+    #[error("{instance}: {call} returned {}{}: {message}", status.named_for(call), at_time(*time_ns))]
     Fmi {
         /// The instance name.
         instance: String,

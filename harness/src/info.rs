@@ -2,7 +2,7 @@
 
 use std::fmt::Write as _;
 
-use crate::import::{ModelDescription, UnpackedFmu, Value};
+use crate::import::{Dimension, ModelDescription, UnpackedFmu, Value};
 
 fn yes_no(b: bool) -> &'static str {
     if b { "yes" } else { "no" }
@@ -36,6 +36,9 @@ pub fn describe(md: &ModelDescription, platforms: &[String]) -> String {
     if md.model_exchange.is_some() {
         kinds.push("Model Exchange");
     }
+    if md.scheduled_execution.is_some() {
+        kinds.push("Scheduled Execution");
+    }
     row(&mut out, "FMI Type", &kinds.join(", "));
     row(&mut out, "Model Name", &md.model_name);
     if let Some(cs) = &md.co_simulation {
@@ -43,7 +46,15 @@ pub fn describe(md: &ModelDescription, platforms: &[String]) -> String {
     } else if let Some(me) = &md.model_exchange {
         row(&mut out, "Model Identifier", &me.model_identifier);
     }
-    row(&mut out, "GUID", &md.guid);
+    row(
+        &mut out,
+        if md.is_fmi3() {
+            "Instantiation Token"
+        } else {
+            "GUID"
+        },
+        &md.guid,
+    );
     for (key, value) in [
         ("Description", &md.description),
         ("Author", &md.author),
@@ -83,7 +94,44 @@ pub fn describe(md: &ModelDescription, platforms: &[String]) -> String {
         }
     }
 
-    if let Some(cs) = &md.co_simulation {
+    if let Some(cs) = md.co_simulation.as_ref().filter(|_| md.is_fmi3()) {
+        let _ = writeln!(out, "\nCo-Simulation Capabilities\n");
+        for (key, value) in [
+            ("needsExecutionTool", yes_no(cs.needs_execution_tool)),
+            (
+                "canHandleVariableCommunicationStepSize",
+                yes_no(cs.can_handle_variable_communication_step_size),
+            ),
+            (
+                "canBeInstantiatedOnlyOncePerProcess",
+                yes_no(cs.can_be_instantiated_only_once_per_process),
+            ),
+            ("canGetAndSetFMUState", yes_no(cs.can_get_and_set_fmu_state)),
+            ("canSerializeFMUState", yes_no(cs.can_serialize_fmu_state)),
+            (
+                "providesDirectionalDerivatives",
+                yes_no(cs.provides_directional_derivative),
+            ),
+            ("hasEventMode", yes_no(cs.has_event_mode)),
+            (
+                "providesIntermediateUpdate",
+                yes_no(cs.provides_intermediate_update),
+            ),
+            (
+                "mightReturnEarlyFromDoStep",
+                yes_no(cs.might_return_early_from_do_step),
+            ),
+            (
+                "canReturnEarlyAfterIntermediateUpdate",
+                yes_no(cs.can_return_early_after_intermediate_update),
+            ),
+        ] {
+            row(&mut out, key, value);
+        }
+        if let Some(h) = cs.fixed_internal_step_size {
+            row(&mut out, "fixedInternalStepSize", &h.to_string());
+        }
+    } else if let Some(cs) = &md.co_simulation {
         let _ = writeln!(out, "\nCo-Simulation Capabilities\n");
         for (key, value) in [
             ("needsExecutionTool", yes_no(cs.needs_execution_tool)),
@@ -138,10 +186,23 @@ pub fn describe(md: &ModelDescription, platforms: &[String]) -> String {
         .variables
         .iter()
         .map(|v| {
+            // An array's type shows its dimensions: `Float64[3]`, `Int8[n, 2]`.
+            let mut var_type = v.var_type.as_str().to_string();
+            if v.is_array() {
+                let dims: Vec<String> = v
+                    .dimensions
+                    .iter()
+                    .map(|d| match d {
+                        Dimension::Fixed(n) => n.to_string(),
+                        Dimension::Variable(i) => md.variables[*i].name.clone(),
+                    })
+                    .collect();
+                var_type = format!("{var_type}[{}]", dims.join(", "));
+            }
             [
                 v.name.clone(),
-                v.var_type.as_str().to_string(),
-                v.causality.as_str().to_string(),
+                var_type,
+                v.causality_name().to_string(),
                 v.variability.as_str().to_string(),
                 v.start.as_ref().map(show_value).unwrap_or_default(),
                 v.unit.clone().unwrap_or_default(),

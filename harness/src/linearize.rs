@@ -135,15 +135,11 @@ fn resolve_settings(
                 VarType::Boolean => " (true, false, 1 or 0)",
                 VarType::Integer | VarType::Enumeration => " (a 32-bit integer)",
                 VarType::Real => " (a number)",
-                VarType::String => "",
-            };
-            let article = match var.var_type {
-                VarType::Integer | VarType::Enumeration => "an",
-                _ => "a",
+                _ => "",
             };
             bad(format!(
-                "`{name}` is {article} {}, and `{}` is not one{hint}",
-                var.var_type,
+                "`{name}` is {}, and `{}` is not one{hint}",
+                var.var_type.with_article(),
                 text.trim()
             ))
         })?;
@@ -181,6 +177,13 @@ fn set_start(instance: &mut Instance, vr: u32, value: &Value) -> Result<()> {
         Value::Integer(v) => instance.set_integer(&vr, &[*v]),
         Value::Boolean(v) => instance.set_boolean(&vr, &[*v]),
         Value::String(v) => instance.set_string(&vr, std::slice::from_ref(v)),
+        other => Err(Error::Fmi {
+            instance: instance.name().to_string(),
+            call: "fmi2Set",
+            status: crate::import::Status::Error,
+            time_ns: None,
+            message: format!("not called: FMI 2.0 has no {} values", other.type_name()),
+        }),
     }
 }
 
@@ -461,12 +464,7 @@ fn matrix_json(m: &DMatrix<f64>) -> serde_json::Value {
 }
 
 fn value_json(v: &Value) -> serde_json::Value {
-    match v {
-        Value::Real(x) => (*x).into(),
-        Value::Integer(i) => (*i).into(),
-        Value::Boolean(b) => (*b).into(),
-        Value::String(s) => s.clone().into(),
-    }
+    v.to_json()
 }
 
 impl Linearization {

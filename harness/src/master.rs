@@ -38,7 +38,9 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::error::{Error, Result};
-use crate::import::{Causality, Fmu, Instance, LogMessage, Status, Value, VarType};
+use crate::import::{
+    Causality, CoSimInstance, Fmu, LogMessage, Status, StepResult, Value, ValueKind,
+};
 use crate::observer::{
     EndReason, InstanceSetup, LogEntry, Observer, Point, RecordedConnection, RunEnd, RunSetup, Slot,
 };
@@ -73,6 +75,9 @@ struct OutputReads {
     integers: Batch<i32>,
     booleans: Batch<bool>,
     strings: Batch<String>,
+    /// FMI 3.0 outputs of the other types, and arrays: read one at a time, straight
+    /// into their record slot (`vr`, kind, slot).
+    others: Vec<(u32, ValueKind, usize)>,
 }
 
 /// One FMU and the bookkeeping for its instance.
@@ -80,8 +85,9 @@ struct Slave {
     fmu: Fmu,
     name: String,
     debug_logging: bool,
-    /// Start values by value reference, set before initialization.
-    start_values: Vec<(u32, Value)>,
+    /// Start values by value reference, with the variable's kind, set before
+    /// initialization.
+    start_values: Vec<(u32, ValueKind, Value)>,
     reads: OutputReads,
     /// Variable names by recorded slot, for messages.
     names: Vec<String>,
@@ -96,6 +102,8 @@ struct EndedBy {
     time_ns: u64,
     /// Its message.
     message: String,
+    /// How it asked, for [`EndReason::EndedByFmu`].
+    signal: &'static str,
     /// Whether the point at `time_ns` is still to be exchanged and recorded.
     point_pending: bool,
 }
@@ -114,13 +122,21 @@ enum Phase {
 /// One connection, resolved to value references and record slots.
 #[derive(Debug, Clone, Copy)]
 struct Exchange {
-    var_type: VarType,
+    kind: ValueKind,
+    /// Whether the variables are arrays (exchanged through [`CoSimInstance::get_value`]).
+    array: bool,
     from: usize,
     from_vr: u32,
     from_slot: usize,
     to: usize,
     to_vr: u32,
     to_slot: usize,
+}
+
+impl Exchange {
+    fn is_real_scalar(&self) -> bool {
+        self.kind == ValueKind::Float64 && !self.array
+    }
 }
 
 /// Connections that follow each other in dependency order, between the same two
@@ -140,7 +156,7 @@ struct ExchangeGroup {
 
 impl ExchangeGroup {
     fn batched(&self) -> bool {
-        self.connections[0].var_type == VarType::Real
+        self.connections[0].is_real_scalar()
     }
 
     /// Splits `exchanges`, in order, into groups.
@@ -150,7 +166,7 @@ impl ExchangeGroup {
             let joins = groups.last().is_some_and(|g| {
                 let first = g.connections[0];
                 g.batched()
-                    && e.var_type == VarType::Real
+                    && e.is_real_scalar()
                     && e.from == first.from
                     && e.to == first.to
                     && e.from != e.to
@@ -194,7 +210,7 @@ pub struct Simulation {
     setup: RunSetup,
     /// The live instances, parallel to `slaves` once running (declared first, so
     /// they are freed first).
-    instances: Vec<Instance>,
+    instances: Vec<CoSimInstance>,
     slaves: Vec<Slave>,
     exchanges: Vec<ExchangeGroup>,
     values: Vec<Vec<Value>>,
@@ -252,22 +268,22 @@ fn at_time(error: Error, time_ns: u64) -> Error {
     }
 }
 
-fn default_value(var_type: VarType) -> Value {
-    match var_type {
-        VarType::Real => Value::Real(0.0),
-        VarType::Integer | VarType::Enumeration => Value::Integer(0),
-        VarType::Boolean => Value::Boolean(false),
-        VarType::String => Value::String(String::new()),
+/// The value of a variable that has no start value: zeros of its shape.
+fn default_value(kind: ValueKind, elements: Option<usize>) -> Value {
+    match elements {
+        None => Value::zero(kind),
+        Some(n) => Value::Array(vec![Value::zero(kind); n]),
     }
 }
 
-/// Sets typed start values, batched by type.
-fn set_values(instance: &mut Instance, values: &[(u32, &Value)]) -> Result<()> {
+/// Sets typed start values, batched by type (the FMI 3.0-only types and arrays one
+/// at a time).
+fn set_values(instance: &mut CoSimInstance, values: &[(u32, ValueKind, &Value)]) -> Result<()> {
     let mut reals = (Vec::new(), Vec::new());
     let mut integers = (Vec::new(), Vec::new());
     let mut booleans = (Vec::new(), Vec::new());
     let mut strings = (Vec::new(), Vec::new());
-    for &(vr, value) in values {
+    for &(vr, kind, value) in values {
         match value {
             Value::Real(v) => {
                 reals.0.push(vr);
@@ -285,6 +301,7 @@ fn set_values(instance: &mut Instance, values: &[(u32, &Value)]) -> Result<()> {
                 strings.0.push(vr);
                 strings.1.push(v.clone());
             }
+            other => instance.set_value(vr, kind, other)?,
         }
     }
     instance.set_real(&reals.0, &reals.1)?;
@@ -295,14 +312,18 @@ fn set_values(instance: &mut Instance, values: &[(u32, &Value)]) -> Result<()> {
 
 /// Everything between `fmi2Instantiate` and `fmi2ExitInitializationMode` for one
 /// instance.
-fn prepare(instance: &mut Instance, slave: &Slave, start: f64, stop: f64) -> Result<()> {
+fn prepare(instance: &mut CoSimInstance, slave: &Slave, start: f64, stop: f64) -> Result<()> {
     if slave.debug_logging {
         instance.set_debug_logging(true)?;
     }
-    instance.setup_experiment(start, Some(stop))?;
-    let values: Vec<(u32, &Value)> = slave.start_values.iter().map(|(vr, v)| (*vr, v)).collect();
+    instance.set_up_experiment(start, stop)?;
+    let values: Vec<(u32, ValueKind, &Value)> = slave
+        .start_values
+        .iter()
+        .map(|(vr, kind, v)| (*vr, *kind, v))
+        .collect();
     set_values(instance, &values)?;
-    instance.enter_initialization_mode()
+    instance.enter_initialization_mode(start, stop)
 }
 
 impl Simulation {
@@ -341,6 +362,9 @@ impl Simulation {
         let mut slaves = Vec::with_capacity(fmus.len());
         // slot_of[instance][variable index] = position in the record.
         let mut slot_of: Vec<BTreeMap<usize, usize>> = Vec::with_capacity(fmus.len());
+        // The element count of every array variable, by instance and variable index
+        // (sizes from structural parameters: the scenario's values, else their start).
+        let mut elements_of: Vec<BTreeMap<usize, usize>> = Vec::with_capacity(fmus.len());
         // Outputs that a connection reads at every point: recording reuses that value.
         let connected: std::collections::BTreeSet<(usize, usize)> = checked
             .connections
@@ -363,6 +387,38 @@ impl Simulation {
                 .filter(|(_, v)| matches!(v.causality, Causality::Input | Causality::Output))
                 .map(|(i, _)| i)
                 .collect();
+            let mut elements = BTreeMap::new();
+            for (index, v) in model.variables.iter().enumerate() {
+                if v.is_array() {
+                    let shape = model
+                        .shape(index, |p| starts.get(&p).map(|v| (*v).clone()))
+                        .map_err(|message| {
+                            Error::scenario(format!("fmus.{}", checked_instance.name), message)
+                        })?;
+                    elements.insert(index, shape.iter().product::<usize>());
+                }
+            }
+            for (index, value) in &checked_instance.start_values {
+                let v = &model.variables[*index];
+                let n = elements.get(index).copied();
+                if !value.fits(v.var_type.kind(), n) {
+                    return Err(Error::scenario(
+                        format!("fmus.{}.start.{}", checked_instance.name, v.name),
+                        match n {
+                            Some(n) => format!(
+                                "`{}.{}` is an array of {n} {} elements, and {value} is not one",
+                                checked_instance.name, v.name, v.var_type
+                            ),
+                            None => format!(
+                                "`{}.{}` is {}, and {value} is not one",
+                                checked_instance.name,
+                                v.name,
+                                v.var_type.with_article()
+                            ),
+                        },
+                    ));
+                }
+            }
             let mut reads = OutputReads::default();
             let mut record = Vec::with_capacity(recorded.len());
             let mut slots = BTreeMap::new();
@@ -371,29 +427,38 @@ impl Simulation {
                 let v = &model.variables[index];
                 slots.insert(index, slot);
                 names.push(v.name.clone());
+                let kind = v.var_type.kind();
+                let n = elements.get(&index).copied();
                 let initial = starts
                     .get(&index)
                     .map(|v| (*v).clone())
                     .or_else(|| v.start.clone())
-                    .unwrap_or_else(|| default_value(v.var_type));
+                    // An XML start of another size than the scenario's structural
+                    // parameters give is not the value; the first point reads it.
+                    .filter(|start| start.fits(kind, n))
+                    .unwrap_or_else(|| default_value(kind, n));
                 record.push(initial);
                 if v.causality == Causality::Output && !connected.contains(&(instance_index, index))
                 {
-                    match v.var_type {
-                        VarType::Real => reads.reals.push(v.value_reference, slot),
-                        VarType::Integer | VarType::Enumeration => {
-                            reads.integers.push(v.value_reference, slot)
-                        }
-                        VarType::Boolean => reads.booleans.push(v.value_reference, slot),
-                        VarType::String => reads.strings.push(v.value_reference, slot),
+                    let vr = v.value_reference;
+                    match (kind, n) {
+                        (ValueKind::Float64, None) => reads.reals.push(vr, slot),
+                        (ValueKind::Int32, None) => reads.integers.push(vr, slot),
+                        (ValueKind::Boolean, None) => reads.booleans.push(vr, slot),
+                        (ValueKind::String, None) => reads.strings.push(vr, slot),
+                        _ => reads.others.push((vr, kind, slot)),
                     }
                 }
             }
             let start_values = checked_instance
                 .start_values
                 .iter()
-                .map(|(index, value)| (model.variables[*index].value_reference, value.clone()))
+                .map(|(index, value)| {
+                    let v = &model.variables[*index];
+                    (v.value_reference, v.var_type.kind(), value.clone())
+                })
                 .collect();
+            elements_of.push(elements);
             setups.push(InstanceSetup {
                 name: checked_instance.name.clone(),
                 model_description: Arc::clone(&model),
@@ -411,23 +476,51 @@ impl Simulation {
             });
         }
 
-        let exchanges: Vec<Exchange> = checked
-            .connections
-            .iter()
-            .map(|c| {
+        let mut exchanges: Vec<Exchange> = Vec::with_capacity(checked.connections.len());
+        for c in &checked.connections {
+            let from_n = elements_of[c.from.instance].get(&c.from.variable).copied();
+            let to_n = elements_of[c.to.instance].get(&c.to.variable).copied();
+            if from_n != to_n {
                 let from_model = &setups[c.from.instance].model_description;
                 let to_model = &setups[c.to.instance].model_description;
-                Exchange {
-                    var_type: c.var_type,
-                    from: c.from.instance,
-                    from_vr: from_model.variables[c.from.variable].value_reference,
-                    from_slot: slot_of[c.from.instance][&c.from.variable],
-                    to: c.to.instance,
-                    to_vr: to_model.variables[c.to.variable].value_reference,
-                    to_slot: slot_of[c.to.instance][&c.to.variable],
-                }
-            })
-            .collect();
+                let shape = |n: Option<usize>| match n {
+                    None => "a scalar".to_string(),
+                    Some(n) => format!("an array of {n} elements"),
+                };
+                let (from, to) = (
+                    format!(
+                        "{}.{}",
+                        setups[c.from.instance].name, from_model.variables[c.from.variable].name
+                    ),
+                    format!(
+                        "{}.{}",
+                        setups[c.to.instance].name, to_model.variables[c.to.variable].name
+                    ),
+                );
+                return Err(Error::scenario(
+                    format!("connection {from} -> {to}"),
+                    format!(
+                        "shape mismatch: `{from}` is {} but `{to}` is {}",
+                        shape(from_n),
+                        shape(to_n)
+                    ),
+                ));
+            }
+        }
+        exchanges.extend(checked.connections.iter().map(|c| {
+            let from_model = &setups[c.from.instance].model_description;
+            let to_model = &setups[c.to.instance].model_description;
+            Exchange {
+                kind: c.var_type.kind(),
+                array: elements_of[c.from.instance].contains_key(&c.from.variable),
+                from: c.from.instance,
+                from_vr: from_model.variables[c.from.variable].value_reference,
+                from_slot: slot_of[c.from.instance][&c.from.variable],
+                to: c.to.instance,
+                to_vr: to_model.variables[c.to.variable].value_reference,
+                to_slot: slot_of[c.to.instance][&c.to.variable],
+            }
+        }));
         let connections = exchanges
             .iter()
             .map(|e| RecordedConnection {
@@ -492,7 +585,9 @@ impl Simulation {
         for (i, slave) in self.slaves.iter().enumerate() {
             // After a reset the instances are there already.
             if self.instances.len() == i {
-                let instance = slave.fmu.instantiate(&slave.name, slave.debug_logging)?;
+                let instance = slave
+                    .fmu
+                    .instantiate_co_simulation(&slave.name, slave.debug_logging)?;
                 self.instances.push(instance);
             }
             // Kept even on failure, so that its log reaches the observers.
@@ -538,24 +633,35 @@ impl Simulation {
                 .ok_or_else(|| {
                     Error::scenario(item(), format!("`{name}` cannot be given a start value"))
                 })?;
-            let type_matches = matches!(
-                (var.var_type, value),
-                (VarType::Real, Value::Real(_))
-                    | (VarType::Integer | VarType::Enumeration, Value::Integer(_))
-                    | (VarType::Boolean, Value::Boolean(_))
-                    | (VarType::String, Value::String(_))
-            );
-            if !type_matches {
+            let slot = self.setup.instances[i]
+                .recorded
+                .iter()
+                .position(|&r| r == index);
+            // The shape is the record's (an input or output), else the start value's.
+            let elements = match slot {
+                Some(slot) => match &self.initial_values[i][slot] {
+                    Value::Array(items) => Some(items.len()),
+                    _ => None,
+                },
+                None => match &var.start {
+                    Some(Value::Array(items)) => Some(items.len()),
+                    _ => var.is_array().then_some(0),
+                },
+            };
+            if !value.fits(var.var_type.kind(), elements) {
                 return Err(Error::scenario(
                     item(),
                     format!("`{name}` is a {}, and {value:?} is not one", var.var_type),
                 ));
             }
-            let slot = self.setup.instances[i]
-                .recorded
-                .iter()
-                .position(|&r| r == index);
-            changes.push((i, var.value_reference, slot, variable, value));
+            changes.push((
+                i,
+                var.value_reference,
+                var.var_type.kind(),
+                slot,
+                variable,
+                value,
+            ));
         }
 
         let reusable = self.instances.len() == self.slaves.len()
@@ -563,11 +669,11 @@ impl Simulation {
         if !reusable {
             self.instances.clear();
         }
-        for (i, vr, slot, variable, value) in changes {
+        for (i, vr, kind, slot, variable, value) in changes {
             let starts = &mut self.slaves[i].start_values;
-            match starts.iter_mut().find(|(v, _)| *v == vr) {
-                Some(entry) => entry.1 = value.clone(),
-                None => starts.push((vr, value.clone())),
+            match starts.iter_mut().find(|(v, _, _)| *v == vr) {
+                Some(entry) => entry.2 = value.clone(),
+                None => starts.push((vr, kind, value.clone())),
             }
             if let Some(slot) = slot {
                 self.initial_values[i][slot] = value.clone();
@@ -646,7 +752,7 @@ impl Simulation {
     /// not.
     #[inline]
     fn forward_logs(&mut self, observers: &mut [&mut dyn Observer], time_ns: u64) -> Result<()> {
-        if self.instances.iter().any(Instance::has_log) {
+        if self.instances.iter().any(CoSimInstance::has_log) {
             self.forward_waiting_logs(observers, time_ns)
         } else {
             Ok(())
@@ -777,6 +883,10 @@ impl Simulation {
             for (&slot, v) in r.strings.slots.iter().zip(&r.strings.buffer) {
                 record[slot] = Value::String(v.clone());
             }
+            for &(vr, kind, slot) in &r.others {
+                instance.get_value(vr, kind, &mut record[slot])?;
+                check_finite(instance, &slave.names, slot, &record[slot], time_ns)?;
+            }
         }
         let point = Point {
             index: self.k,
@@ -797,14 +907,22 @@ impl Simulation {
         let t = to_seconds(t_k);
         let h = to_seconds(self.grid.step_ns);
         for (i, instance) in self.instances.iter_mut().enumerate() {
-            if let Err(error) = instance.do_step(t, h) {
-                match ended_by_fmu(instance, error, i, t_k, self.grid.step_ns) {
-                    Ok(ended) => {
-                        // The first instance to end the run is the one named.
-                        self.ended.get_or_insert(ended);
-                    }
-                    Err(error) => return Err(error),
-                }
+            if let StepResult::Ended {
+                signal,
+                last_successful_time,
+                message,
+            } = instance.do_step(t, h)?
+            {
+                let ended = ended_by_fmu(
+                    signal,
+                    last_successful_time,
+                    message,
+                    i,
+                    t_k,
+                    self.grid.step_ns,
+                );
+                // The first instance to end the run is the one named.
+                self.ended.get_or_insert(ended);
             }
         }
         self.k += 1;
@@ -922,6 +1040,7 @@ impl Simulation {
         match &self.ended {
             Some(e) => EndReason::EndedByFmu {
                 instance: self.slaves[e.instance].name.clone(),
+                signal: e.signal,
                 time_ns: self.last_point_ns.unwrap_or(e.time_ns),
                 message: e.message.clone(),
             },
@@ -1008,7 +1127,7 @@ impl Simulation {
 /// as the standard leaves it.
 #[inline]
 fn batched_exchange(
-    instances: &mut [Instance],
+    instances: &mut [CoSimInstance],
     values: &mut [Vec<Value>],
     g: &mut ExchangeGroup,
 ) -> Result<bool> {
@@ -1025,48 +1144,21 @@ fn batched_exchange(
     Ok(true)
 }
 
-/// The error of a failed `fmi2DoStep`; a discarded step names the FMU's last
-/// successful time. Off the path of every step.
-#[cold]
-#[inline(never)]
-fn step_failure(instance: &mut Instance, mut error: Error) -> Error {
-    if let Error::Fmi {
-        status: Status::Discard,
-        message,
-        ..
-    } = &mut error
-        && let Some(last) = instance.last_successful_time()
-    {
-        message.push_str(&format!(" (last successful time {last} s)"));
-    }
-    error
-}
-
-/// What a failed `fmi2DoStep` means: an [`EndedBy`] when the FMU asks to end the
-/// simulation (`fmi2Discard`, then `fmi2Terminated` true), at its last successful
-/// time (between `t_k` and `t_k + step`; `t_k + step` if it cannot say); otherwise
-/// the error, as [`step_failure`] words it.
+/// The end of the run an FMU asked for in its step from `t_k`: at its last
+/// successful time (between `t_k` and `t_k + step`, within a microsecond of a grid
+/// point that point; `t_k + step` if it cannot say). Off the path of every step.
 #[cold]
 #[inline(never)]
 fn ended_by_fmu(
-    instance: &mut Instance,
-    error: Error,
+    signal: &'static str,
+    last_successful_time: Option<f64>,
+    message: String,
     index: usize,
     t_k: u64,
     step_ns: u64,
-) -> Result<EndedBy> {
-    let discarded = matches!(
-        error,
-        Error::Fmi {
-            status: Status::Discard,
-            ..
-        }
-    );
-    if !(discarded && instance.terminated_by_fmu()) {
-        return Err(step_failure(instance, error));
-    }
+) -> EndedBy {
     let t_next = t_k + step_ns;
-    let time_ns = match instance.last_successful_time() {
+    let time_ns = match last_successful_time {
         Some(t) if t.is_finite() => {
             let ns = (t * crate::time::NANOS_PER_SECOND as f64).round();
             // Within a microsecond of a grid point is that point.
@@ -1081,35 +1173,63 @@ fn ended_by_fmu(
         }
         _ => t_next,
     };
-    let message = match error {
-        Error::Fmi { message, .. } => message,
-        other => other.to_string(),
-    };
-    Ok(EndedBy {
+    EndedBy {
         instance: index,
         time_ns,
         message,
+        signal,
         point_pending: true,
-    })
+    }
+}
+
+/// Refuses a float value (or array element) that is not finite.
+#[inline]
+fn check_finite(
+    instance: &CoSimInstance,
+    names: &[String],
+    slot: usize,
+    value: &Value,
+    time_ns: u64,
+) -> Result<()> {
+    let bad = match value {
+        Value::Array(items) => items
+            .iter()
+            .filter_map(Value::as_f64)
+            .find(|v| !v.is_finite()),
+        scalar => scalar.as_f64().filter(|v| !v.is_finite()),
+    };
+    match bad {
+        None => Ok(()),
+        Some(value) => Err(Error::NonFinite {
+            instance: instance.name().to_string(),
+            variable: names[slot].clone(),
+            value,
+            time_ns,
+        }),
+    }
 }
 
 /// Reads the source of a connection into the record without setting its target.
 fn read_source(
-    instances: &mut [Instance],
+    instances: &mut [CoSimInstance],
     slaves: &[Slave],
     values: &mut [Vec<Value>],
     e: &Exchange,
     time_ns: u64,
 ) -> Result<()> {
-    let value = read_output(&mut instances[e.from], &slaves[e.from], e, time_ns)?;
-    values[e.from][e.from_slot] = value;
-    Ok(())
+    read_output(&mut instances[e.from], &slaves[e.from], values, e, time_ns)
 }
 
 /// The error for an output that is not a finite number.
 #[cold]
 #[inline(never)]
-fn non_finite(source: &Instance, slave: &Slave, slot: usize, value: f64, time_ns: u64) -> Error {
+fn non_finite(
+    source: &CoSimInstance,
+    slave: &Slave,
+    slot: usize,
+    value: f64,
+    time_ns: u64,
+) -> Error {
     Error::NonFinite {
         instance: source.name().to_string(),
         variable: slave.names[slot].clone(),
@@ -1118,11 +1238,17 @@ fn non_finite(source: &Instance, slave: &Slave, slot: usize, value: f64, time_ns
     }
 }
 
-/// The value of a connection's source output, checked.
-fn read_output(source: &mut Instance, slave: &Slave, e: &Exchange, time_ns: u64) -> Result<Value> {
+/// Reads a connection's source output, checked, into its record slot.
+fn read_output(
+    source: &mut CoSimInstance,
+    slave: &Slave,
+    values: &mut [Vec<Value>],
+    e: &Exchange,
+    time_ns: u64,
+) -> Result<()> {
     let vr = [e.from_vr];
-    Ok(match e.var_type {
-        VarType::Real => {
+    let value = match (e.kind, e.array) {
+        (ValueKind::Float64, false) => {
             let mut v = [0.0];
             source.get_real(&vr, &mut v)?;
             if !v[0].is_finite() {
@@ -1130,44 +1256,56 @@ fn read_output(source: &mut Instance, slave: &Slave, e: &Exchange, time_ns: u64)
             }
             Value::Real(v[0])
         }
-        VarType::Integer | VarType::Enumeration => {
+        (ValueKind::Int32, false) => {
             let mut v = [0];
             source.get_integer(&vr, &mut v)?;
             Value::Integer(v[0])
         }
-        VarType::Boolean => {
+        (ValueKind::Boolean, false) => {
             let mut v = [false];
             source.get_boolean(&vr, &mut v)?;
             Value::Boolean(v[0])
         }
-        VarType::String => {
+        (ValueKind::String, false) => {
             let mut v = [String::new()];
             source.get_string(&vr, &mut v)?;
             let [s] = v;
             Value::String(s)
         }
-    })
+        (kind, _) => {
+            // In place: the slot has the variable's kind and shape.
+            let slot = &mut values[e.from][e.from_slot];
+            source.get_value(e.from_vr, kind, slot)?;
+            return check_finite(source, &slave.names, e.from_slot, slot, time_ns);
+        }
+    };
+    values[e.from][e.from_slot] = value;
+    Ok(())
 }
 
 /// One connection of a type that is not batched: get, check, set, record.
 fn exchange_one(
-    instances: &mut [Instance],
+    instances: &mut [CoSimInstance],
     slaves: &[Slave],
     values: &mut [Vec<Value>],
     e: &Exchange,
     time_ns: u64,
 ) -> Result<()> {
-    let value = read_output(&mut instances[e.from], &slaves[e.from], e, time_ns)?;
+    read_output(&mut instances[e.from], &slaves[e.from], values, e, time_ns)?;
     let target = &mut instances[e.to];
     let vr = [e.to_vr];
-    match &value {
-        Value::Real(v) => target.set_real(&vr, &[*v])?,
-        Value::Integer(v) => target.set_integer(&vr, &[*v])?,
-        Value::Boolean(v) => target.set_boolean(&vr, &[*v])?,
-        Value::String(v) => target.set_string(&vr, std::slice::from_ref(v))?,
+    let value = &values[e.from][e.from_slot];
+    match value {
+        Value::Real(v) if !e.array => target.set_real(&vr, &[*v])?,
+        Value::Integer(v) if !e.array => target.set_integer(&vr, &[*v])?,
+        Value::Boolean(v) if !e.array => target.set_boolean(&vr, &[*v])?,
+        Value::String(v) if !e.array => target.set_string(&vr, std::slice::from_ref(v))?,
+        other => target.set_value(e.to_vr, e.kind, other)?,
     }
-    values[e.from][e.from_slot] = value.clone();
-    values[e.to][e.to_slot] = value;
+    if (e.from, e.from_slot) != (e.to, e.to_slot) {
+        let value = values[e.from][e.from_slot].clone();
+        values[e.to][e.to_slot] = value;
+    }
     Ok(())
 }
 
@@ -1175,9 +1313,10 @@ fn exchange_one(
 mod tests {
     use super::*;
 
-    fn exchange(var_type: VarType, from: usize, to: usize, vr: u32) -> Exchange {
+    fn exchange(kind: ValueKind, from: usize, to: usize, vr: u32) -> Exchange {
         Exchange {
-            var_type,
+            kind,
+            array: false,
             from,
             from_vr: vr,
             from_slot: vr as usize,
@@ -1189,13 +1328,13 @@ mod tests {
 
     #[test]
     fn only_consecutive_real_connections_between_two_instances_are_grouped() {
-        let real = VarType::Real;
+        let real = ValueKind::Float64;
         let exchanges = [
             exchange(real, 0, 1, 0),
             exchange(real, 0, 1, 1),
             exchange(real, 1, 0, 2),
-            exchange(VarType::Integer, 0, 1, 3),
-            exchange(VarType::Integer, 0, 1, 4),
+            exchange(ValueKind::Int32, 0, 1, 3),
+            exchange(ValueKind::Int32, 0, 1, 4),
             exchange(real, 0, 1, 5),
             exchange(real, 0, 2, 6),
             exchange(real, 2, 2, 7),

@@ -39,7 +39,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::import::{Causality, ModelDescription, Value, VarType};
+use crate::import::{Causality, ModelDescription, ScalarVariable, Value, ValueKind, VarType};
 use crate::time::{self, TimeError};
 
 /// A scenario as written (TOML), plus command-line overrides.
@@ -392,17 +392,21 @@ impl Scenario {
             for (variable, value) in &entry.start {
                 let item = format!("fmus.{name}.start.{variable}");
                 let (index, var) = find_settable(models[i], name, variable, &item)?;
-                let value = typed_toml_value(value, var.var_type).ok_or_else(|| {
-                    let message = match (var.var_type, value) {
-                        (VarType::Integer | VarType::Enumeration, toml::Value::Integer(i)) => {
+                let value = typed_toml_value(value, var).ok_or_else(|| {
+                    let message = match (integer_range(var.var_type), value) {
+                        _ if var.is_array() && !value.is_array() => format!(
+                            "`{name}.{variable}` is an array of {}, and {} is not a TOML array",
+                            var.var_type,
+                            describe_toml(value)
+                        ),
+                        (Some((lo, hi)), toml::Value::Integer(i)) => {
                             format!(
-                                "`{name}.{variable}` is {}, a 32-bit integer ({} to {}), and {i} is out of that range",
+                                "`{name}.{variable}` is {}, {} ({lo} to {hi}), and {i} is out of that range",
                                 a_type(var.var_type),
-                                i32::MIN,
-                                i32::MAX
+                                integer_words(var.var_type)
                             )
                         }
-                        (VarType::Real, toml::Value::Integer(i)) => format!(
+                        (_, toml::Value::Integer(i)) if var.var_type.kind() == ValueKind::Float64 => format!(
                             "`{name}.{variable}` is a Real and the integer {i} has no exact Real value; write it as a float"
                         ),
                         _ => format!(
@@ -420,7 +424,7 @@ impl Scenario {
             let item = format!("--set {}.{}={}", o.instance, o.variable, o.text);
             let i = find_instance(&item, &o.instance)?;
             let (index, var) = find_settable(models[i], &o.instance, &o.variable, &item)?;
-            let value = Value::parse(var.var_type, &o.text).ok_or_else(|| {
+            let value = parse_text(var, &o.text).ok_or_else(|| {
                 Error::scenario(
                     &item,
                     format!(
@@ -444,7 +448,7 @@ impl Scenario {
             let to = resolve_endpoint(&item, &c.to, &find_instance, models, Causality::Input)?;
             let from_var = &models[from.instance].variables[from.variable];
             let to_var = &models[to.instance].variables[to.variable];
-            if from_var.var_type != to_var.var_type {
+            if !from_var.var_type.connects_to(to_var.var_type) {
                 return Err(Error::scenario(
                     &item,
                     format!(
@@ -563,9 +567,43 @@ fn check_instance_name(name: &str) -> Result<()> {
 }
 
 fn a_type(t: VarType) -> String {
+    t.with_article()
+}
+
+/// The range of an integer type: FMI 2.0 Integer and Enumeration are 32-bit, the FMI
+/// 3.0 integer types their own.
+fn integer_range(t: VarType) -> Option<(i128, i128)> {
     match t {
-        VarType::Integer | VarType::Enumeration => format!("an {t}"),
-        _ => format!("a {t}"),
+        VarType::Fmi3(t) => t.integer_range(),
+        _ if t.kind() == ValueKind::Int32 => Some((i32::MIN.into(), i32::MAX.into())),
+        _ => None,
+    }
+}
+
+/// "a 32-bit integer", "an unsigned 8-bit integer", for messages.
+fn integer_words(t: VarType) -> &'static str {
+    match t.kind() {
+        ValueKind::Int8 => "an 8-bit integer",
+        ValueKind::UInt8 => "an unsigned 8-bit integer",
+        ValueKind::Int16 => "a 16-bit integer",
+        ValueKind::UInt16 => "an unsigned 16-bit integer",
+        ValueKind::UInt32 => "an unsigned 32-bit integer",
+        ValueKind::Int64 => "a 64-bit integer",
+        ValueKind::UInt64 => "an unsigned 64-bit integer",
+        _ => "a 32-bit integer",
+    }
+}
+
+/// A `--set` value: one scalar, or an array's elements separated by spaces.
+fn parse_text(var: &ScalarVariable, text: &str) -> Option<Value> {
+    if var.is_array() {
+        let items = text
+            .split_whitespace()
+            .map(|t| Value::parse(var.var_type, t))
+            .collect::<Option<Vec<_>>>()?;
+        Some(Value::Array(items))
+    } else {
+        Value::parse(var.var_type, text)
     }
 }
 
@@ -579,31 +617,81 @@ fn describe_toml(value: &toml::Value) -> String {
     }
 }
 
-fn typed_toml_value(value: &toml::Value, var_type: VarType) -> Option<Value> {
-    Some(match (var_type, value) {
-        (VarType::Real, toml::Value::Float(f)) => Value::Real(*f),
-        (VarType::Real, toml::Value::Integer(i)) => {
-            let f = *i as f64;
+/// A scenario start value for `var`: a TOML array of elements for an array
+/// variable, else one scalar.
+fn typed_toml_value(value: &toml::Value, var: &ScalarVariable) -> Option<Value> {
+    match (var.is_array(), value) {
+        (true, toml::Value::Array(items)) => Some(Value::Array(
+            items
+                .iter()
+                .map(|item| typed_toml_scalar(item, var.var_type.kind()))
+                .collect::<Option<Vec<_>>>()?,
+        )),
+        (true, _) => None,
+        (false, value) => typed_toml_scalar(value, var.var_type.kind()),
+    }
+}
+
+/// One TOML scalar as a value of `kind`: floats from floats or exactly representable
+/// integers, integers in their range (UInt64 also from a decimal string, as TOML
+/// integers stop at 2^63 - 1), Binary from a string of hex.
+fn typed_toml_scalar(value: &toml::Value, kind: ValueKind) -> Option<Value> {
+    let exact_f64 = |i: i64| {
+        let f = i as f64;
+        (f as i64 == i).then_some(f)
+    };
+    Some(match (kind, value) {
+        (ValueKind::Float64, toml::Value::Float(f)) => Value::Real(*f),
+        (ValueKind::Float64, toml::Value::Integer(i)) => Value::Real(exact_f64(*i)?),
+        (ValueKind::Float32, toml::Value::Float(f)) => Value::Float32(*f as f32),
+        (ValueKind::Float32, toml::Value::Integer(i)) => {
+            let f = *i as f32;
             if f as i64 != *i {
                 return None;
             }
-            Value::Real(f)
+            Value::Float32(f)
         }
-        (VarType::Integer | VarType::Enumeration, toml::Value::Integer(i)) => {
-            Value::Integer(i32::try_from(*i).ok()?)
+        (ValueKind::Int8, toml::Value::Integer(i)) => Value::Int8(i8::try_from(*i).ok()?),
+        (ValueKind::UInt8, toml::Value::Integer(i)) => Value::UInt8(u8::try_from(*i).ok()?),
+        (ValueKind::Int16, toml::Value::Integer(i)) => Value::Int16(i16::try_from(*i).ok()?),
+        (ValueKind::UInt16, toml::Value::Integer(i)) => Value::UInt16(u16::try_from(*i).ok()?),
+        (ValueKind::Int32, toml::Value::Integer(i)) => Value::Integer(i32::try_from(*i).ok()?),
+        (ValueKind::UInt32, toml::Value::Integer(i)) => Value::UInt32(u32::try_from(*i).ok()?),
+        (ValueKind::Int64, toml::Value::Integer(i)) => Value::Int64(*i),
+        (ValueKind::UInt64, toml::Value::Integer(i)) => Value::UInt64(u64::try_from(*i).ok()?),
+        (ValueKind::UInt64 | ValueKind::Int64, toml::Value::String(s)) => {
+            Value::parse_kind(kind, s)?
         }
-        (VarType::Boolean, toml::Value::Boolean(b)) => Value::Boolean(*b),
-        (VarType::String, toml::Value::String(s)) => Value::String(s.clone()),
+        (ValueKind::Boolean, toml::Value::Boolean(b)) => Value::Boolean(*b),
+        (ValueKind::String, toml::Value::String(s)) => Value::String(s.clone()),
+        (ValueKind::Binary, toml::Value::String(s)) => {
+            Value::Binary(crate::import::parse_hex(s.trim())?)
+        }
         _ => return None,
     })
 }
 
+/// The TOML form of a value, read back by [`typed_toml_value`]: a UInt64 above the
+/// TOML integer range is a decimal string, Binary a hex string, an array an array.
 pub(crate) fn value_to_toml(value: &Value) -> toml::Value {
     match value {
         Value::Real(f) => toml::Value::Float(*f),
+        Value::Float32(f) => toml::Value::Float(f64::from(*f)),
         Value::Integer(i) => toml::Value::Integer(i64::from(*i)),
+        Value::Int8(i) => toml::Value::Integer(i64::from(*i)),
+        Value::UInt8(i) => toml::Value::Integer(i64::from(*i)),
+        Value::Int16(i) => toml::Value::Integer(i64::from(*i)),
+        Value::UInt16(i) => toml::Value::Integer(i64::from(*i)),
+        Value::UInt32(i) => toml::Value::Integer(i64::from(*i)),
+        Value::Int64(i) => toml::Value::Integer(*i),
+        Value::UInt64(i) => match i64::try_from(*i) {
+            Ok(i) => toml::Value::Integer(i),
+            Err(_) => toml::Value::String(i.to_string()),
+        },
         Value::Boolean(b) => toml::Value::Boolean(*b),
         Value::String(s) => toml::Value::String(s.clone()),
+        Value::Binary(b) => toml::Value::String(crate::import::hex(b)),
+        Value::Array(items) => toml::Value::Array(items.iter().map(value_to_toml).collect()),
     }
 }
 

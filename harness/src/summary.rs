@@ -12,7 +12,7 @@
 use std::fmt;
 
 use crate::error::Result;
-use crate::import::{Causality, Value, VarType};
+use crate::import::{Causality, Value, ValueKind};
 use crate::observer::{EndReason, Observer, Point, RunEnd, RunSetup, Slot};
 use crate::time::format_seconds;
 
@@ -77,7 +77,8 @@ fn followed_outputs(setup: &RunSetup) -> (bool, Vec<OutputRange>) {
                 position,
             };
             let follows = v.causality == Causality::Output
-                && v.var_type == VarType::Real
+                && v.var_type.kind() == ValueKind::Float64
+                && !v.is_array()
                 && (!connected || setup.connections.iter().any(|c| c.from == slot));
             if follows {
                 outputs.push(OutputRange {
@@ -286,6 +287,7 @@ mod tests {
         o.finish(&RunEnd {
             reason: EndReason::EndedByFmu {
                 instance: "m".into(),
+                signal: "fmi2Discard with fmi2Terminated",
                 time_ns: 0,
                 message: "done".into(),
             },

@@ -1,5 +1,5 @@
 //! The master against FMUs nobody here wrote: the Modelica Association's Reference
-//! FMUs (FMI 2.0 builds), with their own reference results, from
+//! FMUs (FMI 2.0 and FMI 3.0 builds), with their own reference results, from
 //! `../shared/reference-fmus/` beside the workspace.
 //!
 //! Every FMU runs with its `DefaultExperiment` (Feedthrough declares no step: it runs
@@ -13,7 +13,9 @@
 
 use std::path::{Path, PathBuf};
 
-use harness::import::Value;
+use std::io::{Read, Write};
+
+use harness::import::{Value, hex};
 use harness::observer::EndReason;
 use harness::{Fmu, MemoryRecorder, Scenario, Simulation};
 
@@ -32,6 +34,10 @@ fn reference_dir() -> PathBuf {
 
 fn fmu2(model: &str) -> PathBuf {
     reference_dir().join("fmi2").join(format!("{model}.fmu"))
+}
+
+fn fmu3(model: &str) -> PathBuf {
+    reference_dir().join("fmi3").join(format!("{model}.fmu"))
 }
 
 /// A reference CSV: its header and its rows, as text.
@@ -59,7 +65,10 @@ fn reference_csv(name: &str) -> Table {
 
 /// The scenario of one FMU on its own with its DefaultExperiment.
 fn alone(model: &str, fallback_step: f64) -> Scenario {
-    let path = fmu2(model);
+    alone_at(fmu2(model), fallback_step)
+}
+
+fn alone_at(path: PathBuf, fallback_step: f64) -> Scenario {
     let fmu = Fmu::open(&path).unwrap();
     let de = fmu.model_description().default_experiment.unwrap();
     let text = format!(
@@ -81,13 +90,27 @@ fn run(scenario: &Scenario) -> (MemoryRecorder, EndReason) {
     (recorder, end.reason)
 }
 
-/// Whether a recorded value equals the text of a reference cell exactly.
+/// Whether a recorded value equals the text of a reference cell exactly (an array
+/// cell holds its elements separated by spaces).
 fn same(value: &Value, text: &str) -> bool {
     match value {
         Value::Real(v) => text.parse::<f64>().ok() == Some(*v),
+        Value::Float32(v) => text.parse::<f32>().ok() == Some(*v),
         Value::Integer(v) => text.parse::<i32>().ok() == Some(*v),
+        Value::Int8(v) => text.parse::<i8>().ok() == Some(*v),
+        Value::UInt8(v) => text.parse::<u8>().ok() == Some(*v),
+        Value::Int16(v) => text.parse::<i16>().ok() == Some(*v),
+        Value::UInt16(v) => text.parse::<u16>().ok() == Some(*v),
+        Value::UInt32(v) => text.parse::<u32>().ok() == Some(*v),
+        Value::Int64(v) => text.parse::<i64>().ok() == Some(*v),
+        Value::UInt64(v) => text.parse::<u64>().ok() == Some(*v),
         Value::Boolean(v) => text == if *v { "true" } else { "false" },
         Value::String(v) => text == v,
+        Value::Binary(v) => text == hex(v),
+        Value::Array(items) => {
+            let cells: Vec<&str> = text.split_whitespace().collect();
+            cells.len() == items.len() && items.iter().zip(cells).all(|(v, t)| same(v, t))
+        }
     }
 }
 
@@ -251,13 +274,265 @@ to = "ft.Float64_continuous_input"
 }
 
 #[test]
-fn fmi3_fmus_are_refused_with_a_clear_message() {
-    for model in ["BouncingBall", "Dahlquist", "Feedthrough", "Stair"] {
-        let path = reference_dir().join("fmi3").join(format!("{model}.fmu"));
-        let err = Fmu::open(&path).unwrap_err().to_string();
-        assert!(
-            err.contains("fmiVersion \"3.0\" is not supported") && err.contains("FMI 2.0"),
-            "{err}"
-        );
+fn every_fmi3_reference_fmu_matches_its_reference_result() {
+    for (model, outputs) in [
+        ("BouncingBall", 2),
+        ("Dahlquist", 1),
+        // Every FMI 3.0 type: Float32 (2), Float64 (2), the eight integer types,
+        // Boolean, String, Binary, Enumeration.
+        ("Feedthrough", 16),
+        ("Stair", 1),
+    ] {
+        let scenario = alone_at(fmu3(model), 0.1);
+        let (recorder, reason) = run(&scenario);
+        let compared = assert_matches(&recorder, "m", &reference_csv(&format!("{model}_out.csv")));
+        assert_eq!(compared, outputs, "{model}: columns compared");
+        if model == "Stair" {
+            assert!(
+                matches!(&reason, EndReason::EndedByFmu { instance, time_ns, signal, .. }
+                    if instance == "m" && *time_ns == 9_000_000_000
+                        && signal.contains("terminateSimulation")),
+                "{reason:?}"
+            );
+        } else {
+            assert_eq!(reason, EndReason::Completed, "{model}");
+        }
     }
+}
+
+#[test]
+fn fmi3_stair_ends_the_run_at_nine_seconds_with_counter_ten() {
+    let (recorder, reason) = run(&alone_at(fmu3("Stair"), 0.2));
+    assert_eq!(recorder.times_ns.last(), Some(&9_000_000_000));
+    assert_eq!(
+        recorder.column("m.counter").unwrap().last(),
+        Some(&&Value::Integer(10))
+    );
+    assert_eq!(recorder.end.as_ref().unwrap().reason, reason);
+    assert_eq!(recorder.end.as_ref().unwrap().points, 46);
+}
+
+/// FMI 2.0 Dahlquist's state into an FMI 3.0 Feedthrough's Float64 input, in one
+/// scenario: the pass-through equals Dahlquist's reference at every row.
+#[test]
+fn fmi2_dahlquist_into_fmi3_feedthrough_equals_the_dahlquist_reference() {
+    let text = format!(
+        r#"step = 0.1
+stop_time = 10
+[fmus.dahlquist]
+path = {:?}
+[fmus.ft]
+path = {:?}
+[[connections]]
+from = "dahlquist.x"
+to = "ft.Float64_continuous_input"
+"#,
+        fmu2("Dahlquist"),
+        fmu3("Feedthrough")
+    );
+    let scenario = Scenario::from_toml_str(&text, Path::new("."), Path::new("d.toml")).unwrap();
+    let (recorder, reason) = run(&scenario);
+    assert_eq!(reason, EndReason::Completed);
+    let mut reference = reference_csv("Dahlquist_out.csv");
+    assert_eq!(assert_matches(&recorder, "dahlquist", &reference), 1);
+    reference.header[1] = "Float64_continuous_output".to_string();
+    assert_eq!(assert_matches(&recorder, "ft", &reference), 1);
+}
+
+/// Two FMI 3.0 Feedthrough instances, one connection of every type, with start
+/// values at the edges of each type's range: every bit arrives.
+#[test]
+fn fmi3_feedthrough_into_feedthrough_carries_every_type_exactly() {
+    let path = fmu3("Feedthrough");
+    let cases: Vec<(&str, &str, Value)> = vec![
+        ("Float32_continuous", "0.1", Value::Float32(0.1)),
+        (
+            "Float32_discrete",
+            "-3.4028235e38",
+            Value::Float32(f32::MIN),
+        ),
+        ("Float64_continuous", "3.25", Value::Real(3.25)),
+        ("Float64_discrete", "-1e-300", Value::Real(-1e-300)),
+        ("Int8", "-128", Value::Int8(i8::MIN)),
+        ("UInt8", "255", Value::UInt8(u8::MAX)),
+        ("Int16", "-32768", Value::Int16(i16::MIN)),
+        ("UInt16", "65535", Value::UInt16(u16::MAX)),
+        ("Int32", "-2147483648", Value::Integer(i32::MIN)),
+        ("UInt32", "4294967295", Value::UInt32(u32::MAX)),
+        // Neither survives a trip through f64.
+        (
+            "Int64",
+            "-9223372036854775807",
+            Value::Int64(-9_223_372_036_854_775_807),
+        ),
+        (
+            "UInt64",
+            "\"18446744073709551615\"",
+            Value::UInt64(u64::MAX),
+        ),
+        ("Boolean", "true", Value::Boolean(true)),
+        (
+            "String",
+            "\"a, \\\"quoted\\\" string\"",
+            Value::String("a, \"quoted\" string".to_string()),
+        ),
+        ("Binary", "\"00ff10\"", Value::Binary(vec![0, 255, 16])),
+        ("Enumeration", "2", Value::Int64(2)),
+    ];
+    let starts: Vec<String> = cases
+        .iter()
+        .map(|(name, toml, _)| format!("{name}_input = {toml}"))
+        .collect();
+    let mut text = format!(
+        "step = 0.1\nstop_time = 1\n[fmus.a]\npath = {path:?}\nstart = {{ {} }}\n[fmus.b]\npath = {path:?}\n",
+        starts.join(", ")
+    );
+    for (name, _, _) in &cases {
+        text.push_str(&format!(
+            "[[connections]]\nfrom = \"a.{name}_output\"\nto = \"b.{name}_input\"\n"
+        ));
+    }
+    let scenario = Scenario::from_toml_str(&text, Path::new("."), Path::new("ft3.toml"))
+        .unwrap_or_else(|e| panic!("{e}\n{text}"));
+    let (recorder, reason) = run(&scenario);
+    assert_eq!(reason, EndReason::Completed);
+    assert_eq!(recorder.times_ns.len(), 11);
+    for (name, _, expected) in &cases {
+        for column in [
+            format!("a.{name}_output"),
+            format!("b.{name}_input"),
+            format!("b.{name}_output"),
+        ] {
+            let values = recorder.column(&column).unwrap();
+            assert!(
+                values.iter().all(|v| *v == expected),
+                "{column}: {values:?}, expected {expected:?} throughout"
+            );
+        }
+    }
+}
+
+/// Connections between different types, and start values of the wrong type or out
+/// of range, are refused naming both sides.
+#[test]
+fn mismatched_fmi3_types_are_refused_by_name() {
+    let ft3 = fmu3("Feedthrough");
+    let ft2 = fmu2("Feedthrough");
+    let scenario = |extra: &str| {
+        let text = format!(
+            "step = 0.1\nstop_time = 1\n[fmus.a]\npath = {ft3:?}\n[fmus.b]\npath = {ft3:?}\n[fmus.c]\npath = {ft2:?}\n{extra}"
+        );
+        let scenario =
+            Scenario::from_toml_str(&text, Path::new("."), Path::new("bad.toml")).unwrap();
+        match Simulation::new(&scenario) {
+            Ok(_) => panic!("accepted: {extra}"),
+            Err(e) => e.to_string(),
+        }
+    };
+    let connect = |from: &str, to: &str| {
+        scenario(&format!(
+            "[[connections]]\nfrom = \"{from}\"\nto = \"{to}\"\n"
+        ))
+    };
+    let e = connect("a.Int8_output", "b.Int16_input");
+    assert!(
+        e.contains("type mismatch") && e.contains("an Int8") && e.contains("an Int16"),
+        "{e}"
+    );
+    let e = connect("a.Float32_continuous_output", "c.Float64_continuous_input");
+    assert!(e.contains("a Float32") && e.contains("a Real"), "{e}");
+    let e = connect("a.Enumeration_output", "c.Enumeration_input");
+    assert!(e.contains("type mismatch"), "{e}");
+    let e = scenario("[fmus.a.start]\nInt8_input = 200\n");
+    assert!(
+        e.contains("`a.Int8_input` is an Int8, an 8-bit integer (-128 to 127), and 200 is out of that range"),
+        "{e}"
+    );
+    let e = scenario("[fmus.a.start]\nBinary_input = \"abc\"\n");
+    assert!(e.contains("`a.Binary_input` is a Binary"), "{e}");
+}
+
+/// Copies a Reference FMU with its modelDescription.xml edited.
+fn with_model_description(src: &Path, dst: &Path, edit: impl Fn(&str) -> String) {
+    let mut archive = zip::ZipArchive::new(std::fs::File::open(src).unwrap()).unwrap();
+    let mut out = zip::ZipWriter::new(std::fs::File::create(dst).unwrap());
+    let options = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated);
+    for i in 0..archive.len() {
+        let mut member = archive.by_index(i).unwrap();
+        let name = member.name().unwrap().to_string();
+        if member.is_dir() {
+            out.add_directory(name, options).unwrap();
+            continue;
+        }
+        let mut bytes = Vec::new();
+        member.read_to_end(&mut bytes).unwrap();
+        if name == "modelDescription.xml" {
+            bytes = edit(std::str::from_utf8(&bytes).unwrap()).into_bytes();
+        }
+        out.start_file(name, options).unwrap();
+        out.write_all(&bytes).unwrap();
+    }
+    out.finish().unwrap();
+}
+
+#[test]
+fn fmi3_fmus_without_co_simulation_or_with_clocks_are_refused_with_the_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    let me_only = dir.path().join("me_only.fmu");
+    with_model_description(&fmu3("Dahlquist"), &me_only, |xml| {
+        let start = xml.find("<CoSimulation").unwrap();
+        let end = start + xml[start..].find("/>").unwrap() + 2;
+        let stripped = format!("{}{}", &xml[..start], &xml[end..]);
+        assert!(stripped.contains("<ModelExchange"));
+        stripped
+    });
+    let e = Fmu::open(&me_only).unwrap_err().to_string();
+    assert!(
+        e.contains("not a Co-Simulation FMU (it supports Model Exchange only)"),
+        "{e}"
+    );
+
+    let neither = dir.path().join("se_only.fmu");
+    with_model_description(&fmu3("Dahlquist"), &neither, |xml| {
+        let start = xml.find("<ModelExchange").unwrap();
+        let end = xml.find("<LogCategories").unwrap();
+        format!(
+            "{}<ScheduledExecution modelIdentifier=\"Dahlquist\"/>\n  {}",
+            &xml[..start],
+            &xml[end..]
+        )
+    });
+    let e = Fmu::open(&neither).unwrap_err().to_string();
+    assert!(
+        e.contains("not a Co-Simulation FMU (it supports Scheduled Execution only)"),
+        "{e}"
+    );
+
+    let clocked = dir.path().join("clocked.fmu");
+    with_model_description(&fmu3("Dahlquist"), &clocked, |xml| {
+        xml.replace(
+            "</ModelVariables>",
+            r#"<Clock name="tick" valueReference="99" causality="input" intervalVariability="constant" intervalDecimal="0.1"/>
+  </ModelVariables>"#,
+        )
+    });
+    let e = Fmu::open(&clocked).unwrap_err().to_string();
+    assert!(e.contains("it has Clock variables (`tick`)"), "{e}");
+
+    let wrong_token = dir.path().join("token.fmu");
+    with_model_description(&fmu3("Dahlquist"), &wrong_token, |xml| {
+        let start = xml.find("instantiationToken=\"").unwrap() + 20;
+        format!(
+            "{}{{0000}}{}",
+            &xml[..start],
+            &xml[xml[start..].find('"').unwrap() + start..]
+        )
+    });
+    let fmu = Fmu::open(&wrong_token).unwrap();
+    let e = fmu
+        .instantiate_co_simulation("t", false)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("fmi3InstantiateCoSimulation failed"), "{e}");
 }

@@ -112,7 +112,7 @@ fmi2::fmi2_functions!(function_tables);
 ///
 /// # Safety
 /// `T` must be the function-pointer type of the symbol's FMI 2.0 signature.
-unsafe fn bind_symbol<T: Copy>(
+pub(super) unsafe fn bind_symbol<T: Copy>(
     library: &libloading::Library,
     symbol: &'static str,
 ) -> Result<T, &'static str> {
@@ -163,6 +163,21 @@ pub(crate) enum LoadFailure {
     MissingSymbol(&'static str),
 }
 
+/// Opens a shared library with private symbol binding (`RTLD_NOW | RTLD_LOCAL`).
+pub(super) fn open_private(path: &Path) -> Result<libloading::Library, libloading::Error> {
+    // SAFETY: loading a library runs its initializers. An FMU's binary is trusted
+    // to be an FMU: that is the premise of importing it at all.
+    #[cfg(unix)]
+    let library: libloading::Library = unsafe {
+        use libloading::os::unix::{Library as UnixLibrary, RTLD_LOCAL, RTLD_NOW};
+        UnixLibrary::open(Some(path), RTLD_NOW | RTLD_LOCAL)
+    }?
+    .into();
+    #[cfg(not(unix))]
+    let library = unsafe { libloading::Library::new(path) }?;
+    Ok(library)
+}
+
 /// A loaded FMU binary with its function table.
 pub(crate) struct Library {
     functions: Functions,
@@ -181,17 +196,7 @@ impl Library {
         path: &Path,
         directory: Arc<tempfile::TempDir>,
     ) -> Result<Library, LoadFailure> {
-        // SAFETY: loading a library runs its initializers. An FMU's binary is trusted
-        // to be an FMU: that is the premise of importing it at all.
-        #[cfg(unix)]
-        let library: libloading::Library = unsafe {
-            use libloading::os::unix::{Library as UnixLibrary, RTLD_LOCAL, RTLD_NOW};
-            UnixLibrary::open(Some(path), RTLD_NOW | RTLD_LOCAL)
-        }
-        .map_err(LoadFailure::Open)?
-        .into();
-        #[cfg(not(unix))]
-        let library = unsafe { libloading::Library::new(path) }.map_err(LoadFailure::Open)?;
+        let library = open_private(path).map_err(LoadFailure::Open)?;
         // SAFETY: the symbols are FMI 2.0 functions with the declared signatures; the
         // pointers stay valid because `library` is kept alive (and only unloaded after
         // the last `Instance`, which holds an `Arc<Library>`, is gone).
@@ -234,7 +239,7 @@ impl Drop for Library {
 ///
 /// # Safety
 /// `pointer` is NULL or points to a NUL-terminated string.
-unsafe fn string_from(pointer: *const c_char) -> String {
+pub(super) unsafe fn string_from(pointer: *const c_char) -> String {
     if pointer.is_null() {
         String::new()
     } else {
@@ -251,7 +256,7 @@ unsafe fn string_from(pointer: *const c_char) -> String {
 /// the sink at every communication point; both are atomic reads while nothing is
 /// logged, so that a quiet FMU costs no lock per call.
 #[derive(Default)]
-struct LogSink {
+pub(super) struct LogSink {
     pending: Mutex<Vec<LogMessage>>,
     /// Messages received since the instance was created (to tell whether the last
     /// call logged anything). Written under the `pending` lock.
@@ -265,7 +270,7 @@ impl LogSink {
         self.pending.lock().unwrap_or_else(|e| e.into_inner())
     }
 
-    fn push(&self, message: LogMessage) {
+    pub(super) fn push(&self, message: LogMessage) {
         let mut pending = self.lock();
         pending.push(message);
         self.unread.store(true, Ordering::Release);
@@ -273,12 +278,18 @@ impl LogSink {
     }
 
     #[inline]
-    fn received(&self) -> u64 {
+    pub(super) fn received(&self) -> u64 {
         self.received.load(Ordering::Acquire)
     }
 
+    /// Whether messages are waiting to be drained.
+    #[inline]
+    pub(super) fn has_unread(&self) -> bool {
+        self.unread.load(Ordering::Acquire)
+    }
+
     /// The text of the most recent message received after `since` messages.
-    fn last_since(&self, since: u64) -> Option<String> {
+    pub(super) fn last_since(&self, since: u64) -> Option<String> {
         if self.received() <= since {
             return None;
         }
@@ -286,7 +297,7 @@ impl LogSink {
     }
 
     #[inline]
-    fn drain_into(&self, out: &mut Vec<LogMessage>) {
+    pub(super) fn drain_into(&self, out: &mut Vec<LogMessage>) {
         if !self.unread.load(Ordering::Acquire) {
             return;
         }
@@ -408,6 +419,7 @@ impl Instance {
         logging_on: bool,
     ) -> Result<Instance, Error> {
         let failed = |message: String| Error::Instantiate {
+            call: "fmi2Instantiate",
             instance: name.to_string(),
             message,
         };

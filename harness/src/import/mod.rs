@@ -35,19 +35,26 @@
 //!    Model Exchange (for an FMU that declares both interfaces in one binary).
 
 mod archive;
+mod cosim_instance;
 mod ffi;
+mod ffi3;
 pub mod model_description;
+mod types;
 
 use std::fmt;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 pub use archive::Limits;
+pub use cosim_instance::{CoSimInstance, StepResult};
 pub use ffi::{EventInfo, Instance, InterfaceType};
+pub use ffi3::{Instance3, StepEnd};
 pub use model_description::{
-    Causality, CoSimulation, DefaultExperiment, Initial, LogCategory, ModelDescription,
-    ModelExchange, ScalarVariable, Unknown, Value, VarType, Variability,
+    Causality, CoSimulation, DefaultExperiment, Dimension, Initial, LogCategory, ModelDescription,
+    ModelExchange, ScalarVariable, Unknown, Value, ValueKind, VarType, Variability,
 };
+pub(crate) use types::push_hex;
+pub use types::{hex, parse_hex};
 
 use crate::error::{Error, Result};
 
@@ -68,7 +75,33 @@ pub const PLATFORM: (&str, &str) = ("win64", "dll");
 )))]
 pub const PLATFORM: (&str, &str) = ("linux32", "so");
 
-/// An `fmi2Status`.
+/// The FMI 3.0 platform tuple directory and library extension of this build.
+#[cfg(all(target_os = "linux", target_arch = "x86_64"))]
+pub const PLATFORM3: (&str, &str) = ("x86_64-linux", "so");
+/// The FMI 3.0 platform tuple directory and library extension of this build.
+#[cfg(all(target_os = "linux", target_arch = "aarch64"))]
+pub const PLATFORM3: (&str, &str) = ("aarch64-linux", "so");
+/// The FMI 3.0 platform tuple directory and library extension of this build.
+#[cfg(all(target_os = "macos", target_arch = "x86_64"))]
+pub const PLATFORM3: (&str, &str) = ("x86_64-darwin", "dylib");
+/// The FMI 3.0 platform tuple directory and library extension of this build.
+#[cfg(all(target_os = "macos", target_arch = "aarch64"))]
+pub const PLATFORM3: (&str, &str) = ("aarch64-darwin", "dylib");
+/// The FMI 3.0 platform tuple directory and library extension of this build.
+#[cfg(all(target_os = "windows", target_arch = "x86_64"))]
+pub const PLATFORM3: (&str, &str) = ("x86_64-windows", "dll");
+/// The FMI 3.0 platform tuple directory and library extension of this build.
+#[cfg(not(any(
+    all(target_os = "linux", target_arch = "x86_64"),
+    all(target_os = "linux", target_arch = "aarch64"),
+    all(target_os = "macos", target_arch = "x86_64"),
+    all(target_os = "macos", target_arch = "aarch64"),
+    all(target_os = "windows", target_arch = "x86_64")
+)))]
+pub const PLATFORM3: (&str, &str) = ("x86-linux", "so");
+
+/// An `fmi2Status` (or the `fmi3Status` of the same value: see
+/// [`named_for`](Status::named_for)).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Status {
     /// `fmi2OK`.
@@ -108,6 +141,19 @@ impl Status {
             Status::Error => 3,
             Status::Fatal => 4,
             Status::Pending => 5,
+        }
+    }
+}
+
+impl Status {
+    /// The status as the standard of `call` spells it: `fmi3Error` for an `fmi3*`
+    /// call, `fmi2Error` otherwise.
+    pub fn named_for(self, call: &str) -> String {
+        let name = self.to_string();
+        if call.starts_with("fmi3") {
+            name.replacen("fmi2", "fmi3", 1)
+        } else {
+            name
         }
     }
 }
@@ -209,21 +255,52 @@ impl UnpackedFmu {
     }
 
     /// Checks Co-Simulation support and the platform binary, loads it privately and
-    /// binds all FMI 2.0 functions.
+    /// binds all FMI 2.0 (or FMI 3.0 common and Co-Simulation) functions.
     pub fn load(self) -> Result<Fmu> {
         let fmu = self.path.clone();
-        let Some(cs) = &self.model_description.co_simulation else {
-            let reason = if self.model_description.model_exchange.is_some() {
-                "not a Co-Simulation FMU (it supports Model Exchange only)"
+        let md = &self.model_description;
+        let Some(cs) = &md.co_simulation else {
+            let mut others = Vec::new();
+            if md.model_exchange.is_some() {
+                others.push("Model Exchange");
+            }
+            if md.scheduled_execution.is_some() {
+                others.push("Scheduled Execution");
+            }
+            let reason = if others.is_empty() {
+                "not a Co-Simulation FMU (no <CoSimulation> element)".to_string()
             } else {
-                "not a Co-Simulation FMU (no <CoSimulation> element)"
+                format!(
+                    "not a Co-Simulation FMU (it supports {} only)",
+                    others.join(" and ")
+                )
             };
-            return Err(Error::Unsupported {
-                fmu,
-                reason: reason.to_string(),
-            });
+            return Err(Error::Unsupported { fmu, reason });
         };
-        let (platform, extension) = PLATFORM;
+        let fmi3 = md.is_fmi3();
+        if fmi3 {
+            let clocks: Vec<&str> = md
+                .variables
+                .iter()
+                .filter(|v| v.var_type.kind() == ValueKind::Clock)
+                .map(|v| v.name.as_str())
+                .collect();
+            if !clocks.is_empty() {
+                return Err(Error::Unsupported {
+                    fmu,
+                    reason: format!(
+                        "it has Clock variables ({}); this master runs FMI 3.0 \
+                         Co-Simulation without clocks or event mode",
+                        clocks
+                            .iter()
+                            .map(|c| format!("`{c}`"))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                });
+            }
+        }
+        let (platform, extension) = if fmi3 { PLATFORM3 } else { PLATFORM };
         let member = format!("binaries/{platform}/{}.{extension}", cs.model_identifier);
         let binary = self.directory.path().join(&member);
         if !binary.is_file() {
@@ -240,21 +317,44 @@ impl UnpackedFmu {
             });
         }
         let directory = Arc::new(self.directory);
-        let library =
-            ffi::Library::load(&binary, Arc::clone(&directory)).map_err(
-                |failure| match failure {
-                    ffi::LoadFailure::Open(source) => Error::LoadLibrary {
-                        fmu: fmu.clone(),
-                        member: member.clone(),
-                        source,
-                    },
-                    ffi::LoadFailure::MissingSymbol(symbol) => Error::MissingSymbol {
-                        fmu: fmu.clone(),
-                        member: member.clone(),
-                        symbol,
-                    },
-                },
-            )?;
+        let load_error = |failure| match failure {
+            ffi::LoadFailure::Open(source) => Error::LoadLibrary {
+                fmu: fmu.clone(),
+                member: member.clone(),
+                source,
+            },
+            ffi::LoadFailure::MissingSymbol(symbol) => Error::MissingSymbol {
+                fmu: fmu.clone(),
+                member: member.clone(),
+                symbol,
+            },
+        };
+        let resources = directory.path().join("resources");
+        if fmi3 {
+            let library =
+                ffi3::Library3::load(&binary, Arc::clone(&directory)).map_err(load_error)?;
+            let version = library.version();
+            if !version.starts_with("3.") {
+                return Err(Error::Unsupported {
+                    fmu,
+                    reason: format!(
+                        "`{member}` reports fmi3GetVersion() = \"{version}\", not \"3.0\""
+                    ),
+                });
+            }
+            let mut resource_path = std::path::absolute(&resources)
+                .unwrap_or(resources)
+                .to_string_lossy()
+                .into_owned();
+            resource_path.push(std::path::MAIN_SEPARATOR);
+            return Ok(Fmu {
+                path: self.path,
+                resource_uri: resource_path,
+                model_description: Arc::new(self.model_description),
+                library: Loaded::Fmi3(Arc::new(library)),
+            });
+        }
+        let library = ffi::Library::load(&binary, Arc::clone(&directory)).map_err(load_error)?;
         let version = library.version();
         if version != "2.0" {
             return Err(Error::Unsupported {
@@ -273,22 +373,30 @@ impl UnpackedFmu {
         }
         Ok(Fmu {
             path: self.path,
-            resource_uri: file_uri(&directory.path().join("resources")),
+            resource_uri: file_uri(&resources),
             model_description: Arc::new(self.model_description),
-            library: Arc::new(library),
+            library: Loaded::Fmi2(Arc::new(library)),
         })
     }
 }
 
-/// A loaded FMI 2.0 Co-Simulation FMU, ready to instantiate.
+/// The loaded binary, of either standard.
+enum Loaded {
+    Fmi2(Arc<ffi::Library>),
+    Fmi3(Arc<ffi3::Library3>),
+}
+
+/// A loaded FMI 2.0 or FMI 3.0 Co-Simulation FMU, ready to instantiate.
 ///
 /// Every `Fmu` is its own copy: opening the same file twice unpacks and loads it
 /// twice, so even an FMU with global state cannot couple two instances.
 pub struct Fmu {
     path: PathBuf,
+    /// FMI 2.0: the `file:` URI of `resources`; FMI 3.0: its native path, ending in
+    /// a separator.
     resource_uri: String,
     model_description: Arc<ModelDescription>,
-    library: Arc<ffi::Library>,
+    library: Loaded,
 }
 
 impl fmt::Debug for Fmu {
@@ -321,22 +429,62 @@ impl Fmu {
         Arc::clone(&self.model_description)
     }
 
-    /// The `file:` URI of the unpacked `resources` directory.
+    /// The `file:` URI (FMI 2.0) or native path (FMI 3.0) of the unpacked
+    /// `resources` directory, as passed to the FMU.
     pub fn resource_uri(&self) -> &str {
         &self.resource_uri
     }
 
+    /// Whether it is an FMI 3.0 FMU.
+    pub fn is_fmi3(&self) -> bool {
+        matches!(self.library, Loaded::Fmi3(_))
+    }
+
+    fn fmi2_library(&self, what: &str) -> Result<&Arc<ffi::Library>> {
+        match &self.library {
+            Loaded::Fmi2(library) => Ok(library),
+            Loaded::Fmi3(_) => Err(Error::Unsupported {
+                fmu: self.path.clone(),
+                reason: format!("it is an FMI 3.0 FMU, and {what} supports FMI 2.0 only"),
+            }),
+        }
+    }
+
     /// `fmi2Instantiate` for Co-Simulation, with the GUID from `modelDescription.xml`.
     /// A NULL result (a GUID mismatch, for instance) is [`Error::Instantiate`] with the
-    /// FMU's own message. `logging_on` enables the FMU's debug logging.
+    /// FMU's own message. `logging_on` enables the FMU's debug logging. FMI 2.0 only
+    /// ([`instantiate_co_simulation`](Self::instantiate_co_simulation) takes both).
     pub fn instantiate(&self, name: &str, logging_on: bool) -> Result<Instance> {
         Instance::instantiate(
-            Arc::clone(&self.library),
+            Arc::clone(self.fmi2_library("this FMI 2.0 instance")?),
             name,
             &self.model_description.guid,
             &self.resource_uri,
             logging_on,
         )
+    }
+
+    /// A Co-Simulation instance of either standard: `fmi2Instantiate`, or
+    /// `fmi3InstantiateCoSimulation` with the instantiation token (no event mode, no
+    /// early return, no intermediate update).
+    pub fn instantiate_co_simulation(&self, name: &str, logging_on: bool) -> Result<CoSimInstance> {
+        let md = &self.model_description;
+        Ok(match &self.library {
+            Loaded::Fmi2(library) => CoSimInstance::Fmi2(Instance::instantiate(
+                Arc::clone(library),
+                name,
+                &md.guid,
+                &self.resource_uri,
+                logging_on,
+            )?),
+            Loaded::Fmi3(library) => CoSimInstance::Fmi3(ffi3::Instance3::instantiate(
+                Arc::clone(library),
+                name,
+                &md.guid,
+                &self.resource_uri,
+                logging_on,
+            )?),
+        })
     }
 
     /// `fmi2Instantiate` for Model Exchange. The FMU must declare `<ModelExchange>`
@@ -365,7 +513,7 @@ impl Fmu {
             )));
         }
         Instance::instantiate_as(
-            Arc::clone(&self.library),
+            Arc::clone(self.fmi2_library("Model Exchange")?),
             InterfaceType::ModelExchange,
             name,
             &md.guid,

@@ -15,64 +15,23 @@ use quick_xml::events::{BytesStart, Event};
 use crate::error::{Error, Result};
 
 // The schema vocabulary and its rules are the shared FMI 2.0 vocabulary's, which
-// the XML writer uses too.
-pub use fmi2::schema::{Causality, Initial, VarType, Variability};
+// the XML writer uses too; FMI 3.0's structural parameters are parameters here
+// ([`ScalarVariable::structural`]), as FMI 3.0 rules them.
+pub use fmi2::schema::{Causality, Initial, Variability};
 
-/// A value of one of the FMI types.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Value {
-    /// A Real.
-    Real(f64),
-    /// An Integer or Enumeration.
-    Integer(i32),
-    /// A Boolean.
-    Boolean(bool),
-    /// A String.
-    String(String),
+pub use super::types::{Value, ValueKind, VarType};
+
+/// One `<Dimension>` of an FMI 3.0 array variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Dimension {
+    /// `start="n"`: a fixed size.
+    Fixed(u64),
+    /// `valueReference="vr"`: the size is the value of that variable (a structural
+    /// parameter or a constant), given by its index in [`ModelDescription::variables`].
+    Variable(usize),
 }
 
-impl Value {
-    /// Parses a value of `var_type` from text (a `--set` value, a start attribute).
-    ///
-    /// Reals take any decimal or `inf`/`nan`; Integers and Enumerations a 32-bit
-    /// integer; Booleans `true`, `false`, `1` or `0`; Strings anything.
-    pub fn parse(var_type: VarType, text: &str) -> Option<Value> {
-        let text_trimmed = text.trim();
-        Some(match var_type {
-            VarType::Real => Value::Real(text_trimmed.parse().ok()?),
-            VarType::Integer | VarType::Enumeration => Value::Integer(text_trimmed.parse().ok()?),
-            VarType::Boolean => Value::Boolean(match text_trimmed {
-                "true" | "1" => true,
-                "false" | "0" => false,
-                _ => return None,
-            }),
-            VarType::String => Value::String(text.to_string()),
-        })
-    }
-
-    /// The name of the value's type, for messages.
-    pub fn type_name(&self) -> &'static str {
-        match self {
-            Value::Real(_) => "Real",
-            Value::Integer(_) => "Integer",
-            Value::Boolean(_) => "Boolean",
-            Value::String(_) => "String",
-        }
-    }
-}
-
-impl std::fmt::Display for Value {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Value::Real(v) => write!(f, "{v}"),
-            Value::Integer(v) => write!(f, "{v}"),
-            Value::Boolean(v) => write!(f, "{v}"),
-            Value::String(v) => write!(f, "{v:?}"),
-        }
-    }
-}
-
-/// One `<ScalarVariable>`.
+/// One variable: an FMI 2.0 `<ScalarVariable>` or an FMI 3.0 typed element.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScalarVariable {
     /// The unique name.
@@ -102,9 +61,26 @@ pub struct ScalarVariable {
     /// For a state derivative, the `derivative` attribute: the index (0-based, into
     /// [`ModelDescription::variables`]) of the state it is the derivative of.
     pub derivative: Option<usize>,
+    /// FMI 3.0 `causality="structuralParameter"` (then `causality` is `Parameter`).
+    pub structural: bool,
+    /// FMI 3.0 `<Dimension>`s, outermost first; empty for a scalar.
+    pub dimensions: Vec<Dimension>,
 }
 
 impl ScalarVariable {
+    /// Whether it is an array (has `<Dimension>`s).
+    pub fn is_array(&self) -> bool {
+        !self.dimensions.is_empty()
+    }
+
+    /// The causality as written in its standard (`structuralParameter` included).
+    pub fn causality_name(&self) -> &'static str {
+        if self.structural {
+            "structuralParameter"
+        } else {
+            self.causality.as_str()
+        }
+    }
     /// The `initial` attribute, or its default for this causality and variability
     /// (FMI 2.0, section 2.2.7). `None` means the variable has no `initial`.
     pub fn effective_initial(&self) -> Option<Initial> {
@@ -120,7 +96,7 @@ impl ScalarVariable {
 }
 
 /// The `<CoSimulation>` element.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct CoSimulation {
     /// The binary's base name: `binaries/<platform>/<modelIdentifier>.so`.
     pub model_identifier: String,
@@ -144,6 +120,16 @@ pub struct CoSimulation {
     pub can_serialize_fmu_state: bool,
     /// `providesDirectionalDerivative`.
     pub provides_directional_derivative: bool,
+    /// FMI 3.0 `hasEventMode`.
+    pub has_event_mode: bool,
+    /// FMI 3.0 `providesIntermediateUpdate`.
+    pub provides_intermediate_update: bool,
+    /// FMI 3.0 `mightReturnEarlyFromDoStep`.
+    pub might_return_early_from_do_step: bool,
+    /// FMI 3.0 `canReturnEarlyAfterIntermediateUpdate`.
+    pub can_return_early_after_intermediate_update: bool,
+    /// FMI 3.0 `fixedInternalStepSize`.
+    pub fixed_internal_step_size: Option<f64>,
 }
 
 /// The `<ModelExchange>` element. The co-simulation master does not run Model
@@ -192,14 +178,15 @@ pub struct Unknown {
     pub dependencies: Option<Vec<usize>>,
 }
 
-/// A parsed FMI 2.0 `modelDescription.xml`.
+/// A parsed FMI 2.0 or FMI 3.0 `modelDescription.xml`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelDescription {
-    /// `fmiVersion` (always `2.0` here).
+    /// `fmiVersion`: `2.0` or `3.0` (or `2.0.x`, `3.0.x`).
     pub fmi_version: String,
     /// `modelName`.
     pub model_name: String,
-    /// `guid`, passed back to `fmi2Instantiate`.
+    /// `guid` (FMI 2.0) or `instantiationToken` (FMI 3.0), passed back to
+    /// `fmi2Instantiate` / `fmi3InstantiateCoSimulation`.
     pub guid: String,
     /// `description`.
     pub description: Option<String>,
@@ -217,6 +204,8 @@ pub struct ModelDescription {
     pub co_simulation: Option<CoSimulation>,
     /// `<ModelExchange>`, if the FMU supports it.
     pub model_exchange: Option<ModelExchange>,
+    /// FMI 3.0 `<ScheduledExecution>`: its `modelIdentifier`, if the FMU supports it.
+    pub scheduled_execution: Option<String>,
     /// Names of `<UnitDefinitions>`.
     pub unit_definitions: Vec<String>,
     /// `<LogCategories>`.
@@ -228,8 +217,13 @@ pub struct ModelDescription {
     /// `<ModelStructure><Outputs>`.
     pub outputs: Vec<Unknown>,
     /// `<ModelStructure><Derivatives>`: the state derivatives, in the order of the
-    /// continuous-state vector of `fmi2GetContinuousStates`.
+    /// continuous-state vector of `fmi2GetContinuousStates`. FMI 3.0:
+    /// `<ContinuousStateDerivative>`.
     pub derivatives: Vec<Unknown>,
+    /// FMI 3.0 `<InitialUnknown>`s (not read for FMI 2.0).
+    pub initial_unknowns: Vec<Unknown>,
+    /// FMI 3.0 `<EventIndicator>`s.
+    pub event_indicators: Vec<Unknown>,
 }
 
 impl ModelDescription {
@@ -245,6 +239,56 @@ impl ModelDescription {
                 reason,
             },
         })
+    }
+
+    /// Whether it is an FMI 3.0 description.
+    pub fn is_fmi3(&self) -> bool {
+        self.fmi_version.starts_with('3')
+    }
+
+    /// The element counts of each dimension of variable `index` (empty for a
+    /// scalar), with sizes given by structural parameters taken from `value_of` (the
+    /// value a scenario sets, or `None` for the parameter's start value).
+    pub fn shape(
+        &self,
+        index: usize,
+        value_of: impl Fn(usize) -> Option<Value>,
+    ) -> std::result::Result<Vec<usize>, String> {
+        let variable = &self.variables[index];
+        variable
+            .dimensions
+            .iter()
+            .map(|d| match *d {
+                Dimension::Fixed(n) => usize::try_from(n)
+                    .map_err(|_| format!("`{}` has a dimension of {n}", variable.name)),
+                Dimension::Variable(p) => {
+                    let parameter = &self.variables[p];
+                    let value = value_of(p).or_else(|| parameter.start.clone());
+                    let size = match &value {
+                        Some(Value::Int8(v)) => i128::from(*v),
+                        Some(Value::UInt8(v)) => i128::from(*v),
+                        Some(Value::Int16(v)) => i128::from(*v),
+                        Some(Value::UInt16(v)) => i128::from(*v),
+                        Some(Value::Integer(v)) => i128::from(*v),
+                        Some(Value::UInt32(v)) => i128::from(*v),
+                        Some(Value::Int64(v)) => i128::from(*v),
+                        Some(Value::UInt64(v)) => i128::from(*v),
+                        _ => {
+                            return Err(format!(
+                                "the size of `{}` is `{}`, which has no integer value",
+                                variable.name, parameter.name
+                            ));
+                        }
+                    };
+                    usize::try_from(size).map_err(|_| {
+                        format!(
+                            "the size of `{}` is `{}` = {size}, not a size",
+                            variable.name, parameter.name
+                        )
+                    })
+                }
+            })
+            .collect()
     }
 
     /// Looks a variable up by name, returning its index and itself.
@@ -365,6 +409,12 @@ struct Parser<'a> {
     raw_derivatives: Vec<(usize, Option<Vec<usize>>, usize)>,
     simple_type_units: BTreeMap<String, String>,
     current_simple_type: Option<String>,
+    /// Whether the root says FMI 3.0: then [`Parser::open3`] reads the elements.
+    fmi3: bool,
+    /// The FMI 3.0 variable element being read, until it closes.
+    pending3: Option<Pending3>,
+    /// FMI 3.0 `<ModelStructure>` entries, by value reference, resolved in `finish3`.
+    raw_structure3: Vec<RawUnknown3>,
     /// The last position a line number was asked for, and its line: elements come
     /// in document order, so each newline is counted once and the whole parse stays
     /// linear in the size of the document.
@@ -391,12 +441,15 @@ impl<'a> Parser<'a> {
                 variable_naming_convention: None,
                 co_simulation: None,
                 model_exchange: None,
+                scheduled_execution: None,
                 unit_definitions: Vec::new(),
                 log_categories: Vec::new(),
                 default_experiment: None,
                 variables: Vec::new(),
                 outputs: Vec::new(),
                 derivatives: Vec::new(),
+                initial_unknowns: Vec::new(),
+                event_indicators: Vec::new(),
             },
             seen_root: false,
             seen_model_variables: false,
@@ -405,6 +458,9 @@ impl<'a> Parser<'a> {
             raw_derivatives: Vec::new(),
             simple_type_units: BTreeMap::new(),
             current_simple_type: None,
+            fmi3: false,
+            pending3: None,
+            raw_structure3: Vec::new(),
             line_cursor: std::cell::Cell::new((0, 1)),
         }
     }
@@ -511,6 +567,9 @@ impl<'a> Parser<'a> {
             return self.root(&attrs);
         }
         let parent = self.parent().unwrap_or_default().to_string();
+        if self.fmi3 {
+            return self.open3(&parent, attrs);
+        }
         match (parent.as_str(), element) {
             ("fmiModelDescription", "CoSimulation") => {
                 self.md.co_simulation = Some(CoSimulation {
@@ -530,6 +589,11 @@ impl<'a> Parser<'a> {
                     can_get_and_set_fmu_state: attrs.bool("canGetAndSetFMUstate")?,
                     can_serialize_fmu_state: attrs.bool("canSerializeFMUstate")?,
                     provides_directional_derivative: attrs.bool("providesDirectionalDerivative")?,
+                    has_event_mode: false,
+                    provides_intermediate_update: false,
+                    might_return_early_from_do_step: false,
+                    can_return_early_after_intermediate_update: false,
+                    fixed_internal_step_size: None,
                 });
             }
             ("fmiModelDescription", "ModelExchange") => {
@@ -603,14 +667,23 @@ impl<'a> Parser<'a> {
     fn root(&mut self, attrs: &Attrs) -> Parsed<()> {
         self.seen_root = true;
         let version = attrs.required("fmiVersion")?.trim().to_string();
-        if version != "2.0" && !version.starts_with("2.0.") {
+        let is = |major: &str| version == major || version.starts_with(&format!("{major}."));
+        if is("3.0") {
+            self.fmi3 = true;
+        } else if !is("2.0") {
             return Err(Failure::Unsupported(format!(
-                "fmiVersion \"{version}\" is not supported (this master imports FMI 2.0)"
+                "fmiVersion \"{version}\" is not supported (this master imports FMI 2.0 and 3.0)"
             )));
         }
         self.md.fmi_version = version;
         self.md.model_name = attrs.required("modelName")?.to_string();
-        self.md.guid = attrs.required("guid")?.to_string();
+        self.md.guid = attrs
+            .required(if self.fmi3 {
+                "instantiationToken"
+            } else {
+                "guid"
+            })?
+            .to_string();
         self.md.description = attrs.string("description");
         self.md.author = attrs.string("author");
         self.md.version = attrs.string("version");
@@ -649,13 +722,10 @@ impl<'a> Parser<'a> {
             .get("initial")
             .map(|text| Initial::parse(text).ok_or_else(|| sv.invalid("initial", "an initial")))
             .transpose()?;
-        let var_type = match type_attrs.element.as_str() {
-            "Real" => VarType::Real,
-            "Integer" => VarType::Integer,
-            "Boolean" => VarType::Boolean,
-            "String" => VarType::String,
-            _ => VarType::Enumeration,
-        };
+        let var_type = VarType::Fmi2(
+            fmi2::schema::VarType::parse(&type_attrs.element)
+                .unwrap_or(fmi2::schema::VarType::Enumeration),
+        );
         let start = type_attrs
             .get("start")
             .map(|text| {
@@ -682,6 +752,8 @@ impl<'a> Parser<'a> {
             max: type_attrs.string("max"),
             // 1-based in the XML; checked against the variable count in `finish`.
             derivative: type_attrs.u32("derivative")?.map(|d| d as usize),
+            structural: false,
+            dimensions: Vec::new(),
         });
         Ok(())
     }
@@ -690,6 +762,9 @@ impl<'a> Parser<'a> {
         let Some(element) = self.stack.pop() else {
             return Ok(());
         };
+        if self.fmi3 {
+            return self.close3(&element);
+        }
         match element.as_str() {
             "ScalarVariable" if self.parent() == Some("ModelVariables") => {
                 if let Some(pending) = self.pending.take() {
@@ -710,6 +785,9 @@ impl<'a> Parser<'a> {
     }
 
     fn finish(mut self) -> Parsed<ModelDescription> {
+        if self.fmi3 {
+            return self.finish3();
+        }
         let mut names = HashSet::new();
         for variable in &mut self.md.variables {
             if !names.insert(variable.name.clone()) {
@@ -778,6 +856,10 @@ impl<'a> Parser<'a> {
         Ok(self.md)
     }
 }
+
+#[path = "model_description3.rs"]
+mod fmi3_reader;
+use fmi3_reader::{Pending3, RawUnknown3};
 
 #[cfg(test)]
 mod tests {
@@ -880,7 +962,7 @@ mod tests {
 
     #[test]
     fn rejects_other_fmi_versions_and_bad_attributes() {
-        let err = parse(&XML.replace("fmiVersion=\"2.0\"", "fmiVersion=\"3.0\"")).unwrap_err();
+        let err = parse(&XML.replace("fmiVersion=\"2.0\"", "fmiVersion=\"4.0\"")).unwrap_err();
         assert!(matches!(err, Error::Unsupported { .. }), "{err}");
         let err = parse(&XML.replace("causality=\"input\"", "causality=\"inptu\""))
             .unwrap_err()

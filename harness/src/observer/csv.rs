@@ -2,12 +2,15 @@
 //!
 //! The header is `time,<instance>.<variable>,...`; `time` is the exact decimal number
 //! of seconds of `t_k`; Reals are written in the shortest text that reads back as the
-//! same `f64`, Booleans as `true`/`false`, Strings quoted as RFC 4180 says.
+//! same `f64` (Float32 as the same `f32`), integers of every width exactly, Booleans
+//! as `true`/`false`, Strings quoted as RFC 4180 says, Binary as lowercase hex. An
+//! FMI 3.0 array is one column: its elements, row-major, separated by spaces (the
+//! form of the Reference FMUs' CSVs).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use super::{Observer, Point, RunEnd, RunSetup, push_json_value};
+use super::{Observer, Point, RunEnd, RunSetup, push_hex, push_json_value};
 use crate::error::{Error, Result};
 use crate::import::Value;
 use crate::leftovers::AtomicFile;
@@ -67,6 +70,23 @@ fn push_field(line: &mut Vec<u8>, text: &str) {
     }
 }
 
+/// One array cell: the elements separated by spaces (a cell with strings is quoted
+/// as a whole where needed).
+fn push_array(line: &mut Vec<u8>, items: &[Value]) {
+    let mut cell = Vec::new();
+    for (i, item) in items.iter().enumerate() {
+        if i > 0 {
+            cell.push(b' ');
+        }
+        match item {
+            Value::String(s) => cell.extend_from_slice(s.as_bytes()),
+            Value::Binary(b) => push_hex(&mut cell, b),
+            other => push_json_value(&mut cell, other),
+        }
+    }
+    push_field(line, &String::from_utf8_lossy(&cell));
+}
+
 impl<W: Write> Observer for CsvWriter<W> {
     fn start(&mut self, setup: &RunSetup) -> Result<()> {
         self.line.clear();
@@ -87,6 +107,8 @@ impl<W: Write> Observer for CsvWriter<W> {
             self.line.push(b',');
             match value {
                 Value::String(s) => push_field(&mut self.line, s),
+                Value::Binary(b) => push_hex(&mut self.line, b),
+                Value::Array(items) => push_array(&mut self.line, items),
                 other => push_json_value(&mut self.line, other),
             }
         }

@@ -6,7 +6,9 @@
 //! chosen for the binary encoding because its schema is data, not text to parse: a
 //! `FileDescriptorSet` generated here from the modelDescription, with the FMI types
 //! mapped one to one (Real `double`, Integer and Enumeration `int32`, Boolean `bool`,
-//! String `string`) and, per field, the `json_name` option to carry the FMI name
+//! String `string`; FMI 3.0 Float32 `float`, Float64 `double`, Int8/Int16/Int32
+//! `int32`, UInt8/UInt16/UInt32 `uint32`, Int64 and Enumeration `int64`, UInt64
+//! `uint64`, Binary `bytes`, arrays `repeated`, numbers packed) and, per field, the `json_name` option to carry the FMI name
 //! unchanged. A ROS 2 message definition could not keep upper-case names such as
 //! `Float64_continuous_input` at all (ROS 2 field names are lower case), so every
 //! such name would be changed with nothing in the schema to say what it was. Protobuf
@@ -24,7 +26,7 @@ use serde_json::{Map, Value as Json, json};
 
 use super::{LogEntry, Observer, Point, RunEnd, RunSetup, push_json_value};
 use crate::error::{Error, Result};
-use crate::import::{ModelDescription, ScalarVariable, Status, Value, VarType};
+use crate::import::{Dimension, ModelDescription, ScalarVariable, Status, Value, ValueKind};
 use crate::leftovers::AtomicFile;
 
 /// How the instances' messages are encoded (`cosim run --encoding`).
@@ -108,13 +110,18 @@ pub fn protobuf_field_name(
     candidate
 }
 
-/// The protobuf type of an FMI type.
-fn protobuf_type(var_type: VarType) -> Type {
-    match var_type {
-        VarType::Real => Type::Double,
-        VarType::Integer | VarType::Enumeration => Type::Int32,
-        VarType::Boolean => Type::Bool,
-        VarType::String => Type::String,
+/// The protobuf type of the values of a kind.
+fn protobuf_type(kind: ValueKind) -> Type {
+    match kind {
+        ValueKind::Float64 => Type::Double,
+        ValueKind::Float32 => Type::Float,
+        ValueKind::Int8 | ValueKind::Int16 | ValueKind::Int32 => Type::Int32,
+        ValueKind::UInt8 | ValueKind::UInt16 | ValueKind::UInt32 => Type::Uint32,
+        ValueKind::Int64 => Type::Int64,
+        ValueKind::UInt64 => Type::Uint64,
+        ValueKind::Boolean | ValueKind::Clock => Type::Bool,
+        ValueKind::String => Type::String,
+        ValueKind::Binary => Type::Bytes,
     }
 }
 
@@ -135,8 +142,12 @@ pub fn instance_protobuf_schema<'a>(
         .map(|(i, v)| FieldDescriptorProto {
             name: Some(protobuf_field_name(&v.name, &mut taken)),
             number: Some(i as i32 + 1),
-            label: Some(Label::Optional as i32),
-            r#type: Some(protobuf_type(v.var_type) as i32),
+            label: Some(if v.is_array() {
+                Label::Repeated
+            } else {
+                Label::Optional
+            } as i32),
+            r#type: Some(protobuf_type(v.var_type.kind()) as i32),
             json_name: Some(v.name.clone()),
             ..Default::default()
         })
@@ -156,14 +167,19 @@ pub fn instance_protobuf_schema<'a>(
     (format!("{PROTOBUF_PACKAGE}.{message}"), set.encode_to_vec())
 }
 
-/// The protobuf key of field `number` for a value of `var_type` (the field number
-/// and the wire type, as a varint), rendered once per variable.
-fn protobuf_key(number: u32, var_type: VarType) -> Vec<u8> {
+/// The protobuf key of field `number` for variable `v` (the field number and the
+/// wire type, as a varint), rendered once per variable. An array of numbers is
+/// packed (one length-delimited record); an array of strings or bytes repeats the
+/// key before every element.
+fn protobuf_key(number: u32, v: &ScalarVariable) -> Vec<u8> {
     use prost::encoding::{WireType, encode_key};
-    let wire_type = match var_type {
-        VarType::Real => WireType::SixtyFourBit,
-        VarType::Integer | VarType::Enumeration | VarType::Boolean => WireType::Varint,
-        VarType::String => WireType::LengthDelimited,
+    let kind = v.var_type.kind();
+    let wire_type = match kind {
+        _ if v.is_array() => WireType::LengthDelimited,
+        ValueKind::Float64 => WireType::SixtyFourBit,
+        ValueKind::Float32 => WireType::ThirtyTwoBit,
+        ValueKind::String | ValueKind::Binary => WireType::LengthDelimited,
+        _ => WireType::Varint,
     };
     let mut key = Vec::with_capacity(5);
     encode_key(number, wire_type, &mut key);
@@ -174,17 +190,73 @@ fn protobuf_key(number: u32, var_type: VarType) -> Vec<u8> {
 /// format (what `prost::encoding` writes for a `double`, `int32`, `bool` or
 /// `string` field).
 fn push_protobuf_value(buf: &mut Vec<u8>, key: &[u8], value: &Value) {
+    use prost::encoding::{encode_varint, encoded_len_varint};
+    match value {
+        Value::Array(items) => {
+            if matches!(items.first(), Some(Value::String(_) | Value::Binary(_))) {
+                for item in items {
+                    push_protobuf_value(buf, key, item);
+                }
+            } else {
+                // Packed: the key, the length of the elements, the elements.
+                buf.extend_from_slice(key);
+                let len: usize = items
+                    .iter()
+                    .map(|item| match item {
+                        Value::Real(_) => 8,
+                        Value::Float32(_) => 4,
+                        other => encoded_len_varint(protobuf_varint(other)),
+                    })
+                    .sum();
+                encode_varint(len as u64, buf);
+                for item in items {
+                    push_protobuf_scalar(buf, item);
+                }
+            }
+        }
+        scalar => {
+            buf.extend_from_slice(key);
+            push_protobuf_scalar(buf, scalar);
+        }
+    }
+}
+
+/// The varint of an integer or Boolean value as protobuf writes it: `int32` and
+/// `int64` as two's complement in 64 bits, unsigned types as they are.
+fn protobuf_varint(value: &Value) -> u64 {
+    match value {
+        Value::Integer(v) => i64::from(*v) as u64,
+        Value::Int8(v) => i64::from(*v) as u64,
+        Value::Int16(v) => i64::from(*v) as u64,
+        Value::Int64(v) => *v as u64,
+        Value::UInt8(v) => u64::from(*v),
+        Value::UInt16(v) => u64::from(*v),
+        Value::UInt32(v) => u64::from(*v),
+        Value::UInt64(v) => *v,
+        Value::Boolean(v) => u64::from(*v),
+        _ => 0,
+    }
+}
+
+/// One scalar after its key: fixed 64 or 32 bits for floats, a varint for integers
+/// and Booleans, length and bytes for strings and binaries.
+fn push_protobuf_scalar(buf: &mut Vec<u8>, value: &Value) {
     use prost::encoding::encode_varint;
-    buf.extend_from_slice(key);
     match value {
         Value::Real(v) => buf.extend_from_slice(&v.to_le_bytes()),
-        // int32 is sign-extended to 64 bits on the wire.
-        Value::Integer(v) => encode_varint(i64::from(*v) as u64, buf),
+        Value::Float32(v) => buf.extend_from_slice(&v.to_le_bytes()),
         Value::Boolean(v) => buf.push(u8::from(*v)),
         Value::String(v) => {
             encode_varint(v.len() as u64, buf);
             buf.extend_from_slice(v.as_bytes());
         }
+        Value::Binary(v) => {
+            encode_varint(v.len() as u64, buf);
+            buf.extend_from_slice(v);
+        }
+        // Only scalars get here; an array's elements are written by the caller.
+        Value::Array(_) => {}
+        other => encode_varint(protobuf_varint(other), buf),
     }
 }
 
@@ -233,18 +305,34 @@ fn log_level(status: Status) -> u8 {
     }
 }
 
-fn json_type(var_type: VarType) -> &'static str {
-    match var_type {
-        VarType::Real => "number",
-        VarType::Integer | VarType::Enumeration => "integer",
-        VarType::Boolean => "boolean",
-        VarType::String => "string",
+fn json_type(kind: ValueKind) -> &'static str {
+    match kind {
+        ValueKind::Float64 | ValueKind::Float32 => "number",
+        ValueKind::Boolean | ValueKind::Clock => "boolean",
+        ValueKind::String | ValueKind::Binary => "string",
+        _ => "integer",
+    }
+}
+
+/// An integer as exact JSON (the bounds of Int64 and UInt64 included).
+fn json_integer(n: i128) -> Json {
+    if let Ok(n) = i64::try_from(n) {
+        json!(n)
+    } else if let Ok(n) = u64::try_from(n) {
+        json!(n)
+    } else {
+        Json::Null
     }
 }
 
 /// The JSON Schema of an instance's messages: an object with one property per
-/// recorded variable, carrying its JSON type, description, FMI type, causality and
-/// unit. Keys are sorted, so the text is reproducible.
+/// recorded variable, carrying its JSON type (`number`, `integer` with the FMI 3.0
+/// type's `minimum` and `maximum`, `boolean`, `string`; an FMI 3.0 array is `array`
+/// with the element type as `items` and `fmiDimensions`, each a size or the name of
+/// the structural parameter that gives it), description, FMI type (`fmiType`, the
+/// element name in its standard), causality and unit. Binary is a `string` of
+/// lowercase hexadecimal (`contentEncoding` `base16`). Keys are sorted, so the text
+/// is reproducible.
 pub fn instance_json_schema<'a>(
     model: &ModelDescription,
     variables: impl IntoIterator<Item = &'a ScalarVariable>,
@@ -253,8 +341,41 @@ pub fn instance_json_schema<'a>(
     let mut required = Vec::new();
     for v in variables {
         let mut p = Map::new();
-        p.insert("type".into(), json!(json_type(v.var_type)));
+        let kind = v.var_type.kind();
+        let mut element = Map::new();
+        element.insert("type".into(), json!(json_type(kind)));
+        if let Some((min, max)) = match v.var_type {
+            crate::import::VarType::Fmi3(t) => t.integer_range(),
+            crate::import::VarType::Fmi2(_) => None,
+        } {
+            // Int64 and UInt64 bounds are exact JSON integers.
+            element.insert("minimum".into(), json_integer(min));
+            element.insert("maximum".into(), json_integer(max));
+        }
         let mut description = v.description.clone().unwrap_or_default();
+        if kind == ValueKind::Binary {
+            element.insert("contentEncoding".into(), json!("base16"));
+            description = if description.is_empty() {
+                "bytes as lowercase hexadecimal".to_string()
+            } else {
+                format!("{description} (bytes as lowercase hexadecimal)")
+            };
+        }
+        if v.is_array() {
+            p.insert("type".into(), json!("array"));
+            p.insert("items".into(), Json::Object(element));
+            let dims: Vec<Json> = v
+                .dimensions
+                .iter()
+                .map(|d| match d {
+                    Dimension::Fixed(n) => json!(n),
+                    Dimension::Variable(i) => json!(model.variables[*i].name),
+                })
+                .collect();
+            p.insert("fmiDimensions".into(), Json::Array(dims));
+        } else {
+            p.extend(element);
+        }
         if let Some(unit) = &v.unit {
             p.insert("unit".into(), json!(unit));
             description = if description.is_empty() {
@@ -267,7 +388,7 @@ pub fn instance_json_schema<'a>(
             p.insert("description".into(), json!(description));
         }
         p.insert("fmiType".into(), json!(v.var_type.as_str()));
-        p.insert("causality".into(), json!(v.causality.as_str()));
+        p.insert("causality".into(), json!(v.causality_name()));
         properties.insert(v.name.clone(), Json::Object(p));
         required.push(json!(v.name));
     }
@@ -494,7 +615,7 @@ impl<W: Write + Seek> Observer for McapWriter<W> {
                         key.push(b':');
                         key
                     }
-                    Encoding::Protobuf => protobuf_key(number, v.var_type),
+                    Encoding::Protobuf => protobuf_key(number, v),
                 })
                 .collect();
             channels.push(Channel { id, keys });
@@ -657,8 +778,8 @@ mod tests {
             Value::Boolean(true),
             Value::String("é".into()),
         ]) {
-            let var_type = md.variables[number as usize - 1].var_type;
-            push_protobuf_value(&mut buf, &protobuf_key(number, var_type), &value);
+            let v = &md.variables[number as usize - 1];
+            push_protobuf_value(&mut buf, &protobuf_key(number, v), &value);
         }
         // prost's own encoders write the same bytes.
         let mut by_prost = Vec::new();

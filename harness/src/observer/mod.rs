@@ -22,6 +22,7 @@ pub use self::mcap::{
     instance_json_schema, instance_protobuf_schema, protobuf_field_name,
 };
 use crate::error::Result;
+pub(crate) use crate::import::push_hex;
 use crate::import::{LogMessage, ModelDescription, ScalarVariable, Value};
 use crate::scenario::TimeGrid;
 
@@ -141,13 +142,17 @@ pub enum EndReason {
     /// Every point up to the stop time was recorded.
     Completed,
     /// An FMU ended the run: its `fmi2DoStep` returned `fmi2Discard` and
-    /// `fmi2GetBooleanStatus(fmi2Terminated)` said true. The point at its
-    /// `fmi2LastSuccessfulTime` was exchanged and recorded (unless it was the point the
-    /// step started from, recorded already), and every instance was terminated: a
-    /// normal end, as in FMPy and `fmusim`.
+    /// `fmi2GetBooleanStatus(fmi2Terminated)` said true (FMI 3.0: `fmi3DoStep` said
+    /// `terminateSimulation`). The point at its last successful time was exchanged
+    /// and recorded (unless it was the point the step started from, recorded
+    /// already), and every instance was terminated: a normal end, as in FMPy and
+    /// `fmusim`.
     EndedByFmu {
         /// The instance that ended the run.
         instance: String,
+        /// How it said so: `fmi2Discard with fmi2Terminated` or
+        /// `fmi3DoStep with terminateSimulation`.
+        signal: &'static str,
         /// Its last successful time, ns: the time of the last recorded point.
         time_ns: u64,
         /// What it said (its last log message, or the status it returned).
@@ -176,11 +181,12 @@ impl std::fmt::Display for EndReason {
             EndReason::Completed => write!(f, "reached the stop time"),
             EndReason::EndedByFmu {
                 instance,
+                signal,
                 time_ns,
                 message,
             } => write!(
                 f,
-                "`{instance}` ended the run at t = {} s (fmi2Discard with fmi2Terminated): {}",
+                "`{instance}` ended the run at t = {} s ({signal}): {}",
                 crate::time::format_seconds(*time_ns),
                 message.replace('\n', " ")
             ),
@@ -233,7 +239,9 @@ pub trait Observer {
 }
 
 /// Appends the JSON form of a value: numbers in the shortest text that reads back
-/// to the same `f64` (non-finite values never get here: the master refuses them).
+/// to the same `f64` (or `f32`), integers of every width exactly (non-finite values
+/// never get here: the master refuses them), Binary as a string of lowercase hex,
+/// arrays as JSON arrays.
 pub(crate) fn push_json_value(buf: &mut Vec<u8>, value: &Value) {
     match value {
         // The shortest round-trip text, as serde_json writes it (with the same
@@ -244,6 +252,31 @@ pub(crate) fn push_json_value(buf: &mut Vec<u8>, value: &Value) {
         // Writing to a Vec cannot fail.
         Value::String(v) => {
             let _ = serde_json::to_writer(&mut *buf, v);
+        }
+        Value::Float32(v) => {
+            buf.extend_from_slice(zmij::Buffer::new().format_finite(*v).as_bytes())
+        }
+        Value::Int8(v) => buf.extend_from_slice(itoa::Buffer::new().format(*v).as_bytes()),
+        Value::UInt8(v) => buf.extend_from_slice(itoa::Buffer::new().format(*v).as_bytes()),
+        Value::Int16(v) => buf.extend_from_slice(itoa::Buffer::new().format(*v).as_bytes()),
+        Value::UInt16(v) => buf.extend_from_slice(itoa::Buffer::new().format(*v).as_bytes()),
+        Value::UInt32(v) => buf.extend_from_slice(itoa::Buffer::new().format(*v).as_bytes()),
+        Value::Int64(v) => buf.extend_from_slice(itoa::Buffer::new().format(*v).as_bytes()),
+        Value::UInt64(v) => buf.extend_from_slice(itoa::Buffer::new().format(*v).as_bytes()),
+        Value::Binary(v) => {
+            buf.push(b'"');
+            push_hex(buf, v);
+            buf.push(b'"');
+        }
+        Value::Array(items) => {
+            buf.push(b'[');
+            for (i, item) in items.iter().enumerate() {
+                if i > 0 {
+                    buf.push(b',');
+                }
+                push_json_value(buf, item);
+            }
+            buf.push(b']');
         }
     }
 }
