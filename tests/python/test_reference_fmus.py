@@ -1,6 +1,13 @@
 """The general master `cosim` runs FMUs nobody in this project wrote: the Modelica
-Association's Reference FMUs (FMI 2.0 builds), each alone as instance `m` for its
-DefaultExperiment, and reproduces their reference results and FMPy's.
+Association's Reference FMUs (FMI 2.0 and FMI 3.0 builds), each alone as instance `m`
+for its DefaultExperiment, and reproduces their reference results and FMPy's.
+
+The FMI 3.0 builds (BouncingBall, Dahlquist, Feedthrough, Stair) go through the same
+checks with their own types: Float32 is compared as float32, the integer types as
+Python ints (Int64 and UInt64 exactly), Binary as its lowercase hex text. FMPy records
+no String or Binary, so those are compared with the reference only; Feedthrough is
+also run with start values at the edges of every type's range, against FMPy given the
+same start values.
 
 The fixtures are read from <repo root>/../shared/reference-fmus/ (CI has them at the
 same place); a missing file FAILS the test with the path where it was expected.
@@ -39,6 +46,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import pytest
 from fmpy import read_model_description, simulate_fmu
 
@@ -46,6 +54,8 @@ from fmu_support import REPO_ROOT, run_cosim
 
 REFERENCE_FMUS = REPO_ROOT.parent / "shared" / "reference-fmus"
 FMI2_DIR = REFERENCE_FMUS / "fmi2"
+FMI3_DIR = REFERENCE_FMUS / "fmi3"
+FMI3_MODELS = ("BouncingBall", "Dahlquist", "Feedthrough", "Stair")
 REFERENCE_DIR = REFERENCE_FMUS / "reference"
 MODELS = ("BouncingBall", "Dahlquist", "Feedthrough", "Stair", "VanDerPol")
 INSTANCE = "m"
@@ -64,19 +74,30 @@ def require_fixture(path: Path) -> Path:
     return path
 
 
-def fmu_path(model: str) -> Path:
-    return require_fixture(FMI2_DIR / f"{model}.fmu")
+def fmu_path(model: str, fmi: str = "2") -> Path:
+    return require_fixture((FMI2_DIR if fmi == "2" else FMI3_DIR) / f"{model}.fmu")
+
+
+FMI3_INTEGERS = ("Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64")
 
 
 # ----------------------------------------------------------------- CSV values
 def parse_value(text: str, type_: str, where: str):
     """A CSV cell as the value it is compared by: float, int, or text."""
-    if type_ == "Real":
+    if type_ in ("Real", "Float64"):
         try:
             return float(text)
         except ValueError:
-            raise AssertionError(f"{where}: {text!r} is not a Real") from None
-    if type_ in ("Integer", "Enumeration"):
+            raise AssertionError(f"{where}: {text!r} is not a {type_}") from None
+    if type_ == "Float32":
+        try:
+            return np.float32(text)
+        except ValueError:
+            raise AssertionError(f"{where}: {text!r} is not a Float32") from None
+    if type_ == "Binary":
+        assert re.fullmatch(r"([0-9a-f]{2})*", text), f"{where}: {text!r} is not lowercase hex bytes"
+        return text
+    if type_ in ("Integer", "Enumeration") + FMI3_INTEGERS:
         assert re.fullmatch(r"[+-]?[0-9]+", text), f"{where}: {text!r} is not an {type_}"
         return int(text)
     if type_ == "Boolean":
@@ -89,9 +110,11 @@ def parse_value(text: str, type_: str, where: str):
 
 def fmpy_value(value, type_: str):
     """An FMPy result value as the value it is compared by."""
-    if type_ == "Real":
+    if type_ in ("Real", "Float64"):
         return float(value)
-    if type_ in ("Integer", "Enumeration"):
+    if type_ == "Float32":
+        return np.float32(value)
+    if type_ in ("Integer", "Enumeration") + FMI3_INTEGERS:
         return int(value)
     if type_ == "Boolean":
         return "true" if bool(value) else "false"
@@ -133,14 +156,23 @@ class Model:
     reference: dict[str, list]  # output name -> the reference's parsed values
 
 
-def load_model(name: str) -> Model:
-    path = fmu_path(name)
+def load_model(name: str, fmi: str = "2") -> Model:
+    path = fmu_path(name, fmi)
     md = read_model_description(str(path))
-    assert md.fmiVersion == "2.0", f"{path}: fmiVersion {md.fmiVersion}, expected 2.0"
+    assert md.fmiVersion == f"{fmi}.0", f"{path}: fmiVersion {md.fmiVersion}, expected {fmi}.0"
     assert md.coSimulation is not None, f"{path} has no Co-Simulation interface"
-    outputs = {v.name: v.type for v in md.modelVariables if v.causality == "output"}
+    # FMPy lists an FMI 3 <Alias> as another variable with the same value reference;
+    # cosim records each variable once, under its own name.
+    seen: set[int] = set()
+    own = []
+    for v in md.modelVariables:
+        if fmi == "3" and v.valueReference in seen:
+            continue
+        seen.add(v.valueReference)
+        own.append(v)
+    outputs = {v.name: v.type for v in own if v.causality == "output"}
     assert outputs, f"{path} has no outputs"
-    variables = [v.name for v in md.modelVariables if v.causality in ("input", "output")]
+    variables = [v.name for v in own if v.causality in ("input", "output")]
 
     ref_path = require_fixture(REFERENCE_DIR / f"{name}_out.csv")
     header, body = read_csv_file(ref_path)
@@ -173,7 +205,7 @@ class CosimRun:
     header: list[str]
 
 
-def scenario_text(model: Model) -> str:
+def scenario_text(model: Model, start: str = "") -> str:
     e = model.experiment
     return (
         f"# {model.name}, a Modelica Reference FMU, alone for its DefaultExperiment.\n"
@@ -182,14 +214,16 @@ def scenario_text(model: Model) -> str:
         f"stop_time = {e.stop!r}\n"
         f"\n[fmus.{INSTANCE}]\n"
         f"path = {json.dumps(str(model.path))}\n"
+        + (f"start = {{ {start} }}\n" if start else "")
     )
 
 
-def cosim(model: Model, out_dir: Path) -> CosimRun:
-    scenario = out_dir / f"{model.name}.toml"
-    scenario.write_text(scenario_text(model))
-    mcap_path = out_dir / f"{model.name}.mcap"
-    csv_path = out_dir / f"{model.name}.csv"
+def cosim(model: Model, out_dir: Path, tag: str = "", start: str = "") -> CosimRun:
+    stem = f"{model.name}{tag}"
+    scenario = out_dir / f"{stem}.toml"
+    scenario.write_text(scenario_text(model, start))
+    mcap_path = out_dir / f"{stem}.mcap"
+    csv_path = out_dir / f"{stem}.csv"
     proc = run_cosim(["run", str(scenario), "--out", str(mcap_path), "--csv", str(csv_path)])
     assert proc.returncode == 0, (
         f"cosim run {scenario} exited {proc.returncode}\nscenario:\n{scenario.read_text()}\n"
@@ -329,3 +363,120 @@ def test_no_pendulum_summary_for_a_foreign_fmu(cosim_run, model):
     stdout = cosim_run(model).proc.stdout
     for label in PENDULUM_LINES:
         assert label not in stdout, f"{model}: cosim printed the cart-pendulum line {label!r}:\n{stdout}"
+
+
+# ------------------------------------------------------------ FMI 3.0 builds
+@pytest.fixture(scope="module")
+def fmi3(tmp_path_factory):
+    """model name -> (Model, CosimRun, FMPy result) of the FMI 3.0 build, once each."""
+    out_dir = tmp_path_factory.mktemp("reference-fmus-3")
+    cache = {}
+
+    def get(name: str):
+        if name not in cache:
+            model = load_model(name, "3")
+            e = model.experiment
+            result = simulate_fmu(
+                str(model.path),
+                fmi_type="CoSimulation",
+                start_time=e.start,
+                stop_time=e.stop,
+                output_interval=e.step,
+            )
+            cache[name] = (model, cosim(model, out_dir, tag="-fmi3"), result)
+        return cache[name]
+
+    return get
+
+
+def assert_same_as_fmpy(model: Model, run: CosimRun, result, where: str) -> int:
+    """Every output FMPy recorded equals cosim's at every row; returns how many."""
+    # FMPy also records aliases (BouncingBall's h_ft); the variables themselves are
+    # compared.
+    recorded = [n for n in result.dtype.names if n in model.outputs]
+    assert set(recorded) == {n for n, t in model.outputs.items() if t not in ("String", "Binary")}, (
+        f"{where}: FMPy recorded {result.dtype.names}, outputs {model.outputs}"
+    )
+    assert len(result) == len(run.times), f"{where}: FMPy gave {len(result)} rows, cosim {len(run.times)}"
+    for k, t in enumerate(run.times):
+        assert_time_close(t, float(result["time"][k]), f"{where} row {k} (cosim vs FMPy)")
+    for name in recorded:
+        type_ = model.outputs[name]
+        for k in range(len(result)):
+            want = fmpy_value(result[name][k], type_)
+            got = run.columns[name][k]
+            assert got == want, f"{where}.{name} at row {k} (t = {run.times[k]}): cosim {got!r}, FMPy {want!r}"
+    return len(recorded)
+
+
+@pytest.mark.parametrize("model", FMI3_MODELS)
+def test_cosim_reproduces_the_fmi3_reference_result(fmi3, model):
+    m, run, _ = fmi3(model)
+    assert len(run.times) == len(m.reference_times), (
+        f"FMI 3 {model}: cosim wrote {len(run.times)} rows, the reference has {len(m.reference_times)}"
+    )
+    for k, (t, t_ref) in enumerate(zip(run.times, m.reference_times)):
+        assert_time_close(t, t_ref, f"FMI 3 {model} row {k}")
+    for name in m.outputs:
+        got, want = run.columns[name], m.reference[name]
+        for k in range(len(want)):
+            assert got[k] == want[k], (
+                f"FMI 3 {model}.{name} at row {k} (t = {run.times[k]}): cosim {got[k]!r}, reference {want[k]!r}"
+            )
+
+
+@pytest.mark.parametrize("model", FMI3_MODELS)
+def test_fmpy_agrees_with_cosim_on_fmi3(fmi3, model):
+    m, run, result = fmi3(model)
+    assert assert_same_as_fmpy(m, run, result, f"FMI 3 {model}") >= 1
+
+
+def test_fmi3_stair_ends_itself_at_9_s(fmi3):
+    _, run, result = fmi3("Stair")
+    assert_time_close(run.times[-1], 9.0, "FMI 3 Stair: cosim's last row")
+    assert run.columns["counter"][-1] == 10, f"FMI 3 Stair: last counter {run.columns['counter'][-1]}"
+    assert_time_close(float(result["time"][-1]), 9.0, "FMI 3 Stair: FMPy's last row")
+    ended = [line for line in run.proc.stdout.splitlines() if line.startswith("ended:")]
+    assert len(ended) == 1 and "terminateSimulation" in ended[0], (
+        f"FMI 3 Stair: expected one `ended:` line naming terminateSimulation:\n{run.proc.stdout}"
+    )
+
+
+# Start values at the edges of each type's range: (cosim TOML, FMPy start value).
+EDGES = {
+    "Float32_continuous_input": ("0.1", 0.1),
+    "Float64_continuous_input": ("-1e-300", -1e-300),
+    "Int8_input": ("-128", -128),
+    "UInt8_input": ("255", 255),
+    "Int16_input": ("-32768", -32768),
+    "UInt16_input": ("65535", 65535),
+    "Int32_input": ("-2147483648", -2147483648),
+    "UInt32_input": ("4294967295", 4294967295),
+    "Int64_input": ("-9223372036854775807", -9223372036854775807),
+    "UInt64_input": ('"18446744073709551615"', 18446744073709551615),
+    "Boolean_input": ("true", True),
+    "Enumeration_input": ("2", 2),
+}
+
+
+def test_fmi3_feedthrough_at_the_edges_of_every_type_agrees_with_fmpy(tmp_path):
+    model = load_model("Feedthrough", "3")
+    start = ", ".join(f"{n} = {toml}" for n, (toml, _) in EDGES.items())
+    start += ', String_input = "a, \\"quoted\\" string", Binary_input = "00ff10"'
+    run = cosim(model, tmp_path, tag="-edges", start=start)
+    e = model.experiment
+    result = simulate_fmu(
+        str(model.path),
+        fmi_type="CoSimulation",
+        start_time=e.start,
+        stop_time=e.stop,
+        output_interval=e.step,
+        start_values={n: v for n, (_, v) in EDGES.items()},
+    )
+    assert assert_same_as_fmpy(model, run, result, "FMI 3 Feedthrough (edges)") == 14
+    # Exact, not through a float: the last digit of each 64-bit edge survives.
+    assert run.columns["Int64_output"][-1] == -9223372036854775807
+    assert run.columns["UInt64_output"][-1] == 18446744073709551615
+    assert run.columns["String_output"][-1] == 'a, "quoted" string'
+    assert run.columns["Binary_output"][-1] == "00ff10"
+    assert run.columns["Float32_continuous_output"][-1] == np.float32(0.1)
