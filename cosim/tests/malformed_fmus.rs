@@ -327,14 +327,137 @@ fn wrong_fmi_version() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("fmi3.fmu");
     with_model_description(&plant(), &path, |xml| {
-        xml.replace("fmiVersion=\"2.0\"", "fmiVersion=\"3.0\"")
+        xml.replace("fmiVersion=\"2.0\"", "fmiVersion=\"4.0\"")
     });
     let e = open_error(&path);
     assert!(
         e.to_string()
-            .contains("fmiVersion \"3.0\" is not supported"),
+            .contains("fmiVersion \"4.0\" is not supported (this master imports FMI 2.0 and 3.0)"),
         "{e}"
     );
+    // An FMI 2.0 description relabelled 3.0 is read as FMI 3.0, and fails as one.
+    with_model_description(&plant(), &path, |xml| {
+        xml.replace("fmiVersion=\"2.0\"", "fmiVersion=\"3.0\"")
+    });
+    let e = open_error(&path).to_string();
+    assert!(
+        e.contains("lacks the required attribute `instantiationToken`"),
+        "{e}"
+    );
+}
+
+/// The FMI 3.0 Reference FMU with a variable of every type.
+fn feedthrough3() -> PathBuf {
+    let path = workspace_root().join("../shared/reference-fmus/fmi3/Feedthrough.fmu");
+    assert!(path.is_file(), "{} is missing", path.display());
+    path
+}
+
+#[test]
+fn malformed_fmi3_descriptions_name_what_is_wrong() {
+    let dir = tempfile::tempdir().unwrap();
+    let float64_input = r#"<Float64 name="Float64_continuous_input" valueReference="7" causality="input" start="0" initial="exact"/>"#;
+    let cases: [(&str, &str, String, &str); 12] = [
+        (
+            "bad dimension reference",
+            float64_input,
+            float64_input.replace("/>", "><Dimension valueReference=\"999\"/></Float64>"),
+            "a <Dimension> of `Float64_continuous_input` refers to valueReference 999, which no variable has",
+        ),
+        (
+            "dimension sized by a float",
+            float64_input,
+            float64_input.replace("/>", "><Dimension valueReference=\"5\"/></Float64>"),
+            "refers to `Float64_fixed_parameter`, which is not a scalar integer structural parameter or constant",
+        ),
+        (
+            "unknown type element",
+            r#"<Int8 name="Int8_input""#,
+            r#"<Int9 name="Int8_input""#.to_string(),
+            "<ModelVariables> has an unknown element <Int9> (an FMI 3.0 variable is one of Float32, Float64",
+        ),
+        (
+            "Int8 start out of range",
+            r#"<Int8 name="Int8_input" valueReference="11" causality="input" start="0"/>"#,
+            r#"<Int8 name="Int8_input" valueReference="11" causality="input" start="128"/>"#
+                .to_string(),
+            "variable `Int8_input`: start=\"128\" is not a valid Int8 (-128 to 127)",
+        ),
+        (
+            "UInt64 start negative",
+            r#"<UInt64 name="UInt64_input" valueReference="25" causality="input" start="0"/>"#,
+            r#"<UInt64 name="UInt64_input" valueReference="25" causality="input" start="-1"/>"#
+                .to_string(),
+            "start=\"-1\" is not a valid UInt64 (0 to 18446744073709551615)",
+        ),
+        (
+            "Binary start not hex",
+            r#"<Start value="666f6f"/>"#,
+            r#"<Start value="66f"/>"#.to_string(),
+            "variable `Binary_input`: start=\"66f\" is not a valid Binary (hexadecimal bytes)",
+        ),
+        (
+            "missing token",
+            r#"instantiationToken="{37B954F1-CC86-4D8F-B97F-C7C36F6670D2}""#,
+            String::new(),
+            "<fmiModelDescription> lacks the required attribute `instantiationToken`",
+        ),
+        (
+            "duplicate value reference",
+            r#"<Int8 name="Int8_output" valueReference="12""#,
+            r#"<Int8 name="Int8_output" valueReference="11""#.to_string(),
+            "the valueReference 11 of `Int8_output` is used by another variable too",
+        ),
+        (
+            "output of no variable",
+            r#"<Output valueReference="2" dependencies="1""#,
+            r#"<Output valueReference="200" dependencies="1""#.to_string(),
+            "<ModelStructure> entry refers to valueReference 200",
+        ),
+        (
+            "continuous integer",
+            r#"<Int16 name="Int16_input" valueReference="15" causality="input""#,
+            r#"<Int16 name="Int16_input" valueReference="15" causality="input" variability="continuous""#
+                .to_string(),
+            "variable `Int16_input` is an Int16 and cannot be continuous",
+        ),
+        (
+            "bad causality",
+            r#"<Int16 name="Int16_input" valueReference="15" causality="input""#,
+            r#"<Int16 name="Int16_input" valueReference="15" causality="inptu""#.to_string(),
+            "causality=\"inptu\" is not an FMI 3.0 causality",
+        ),
+        (
+            "scalar with two start values",
+            r#"<Start value="Set me!"/>"#,
+            r#"<Start value="a"/><Start value="b"/>"#.to_string(),
+            "the scalar `String_input` has 2 start values",
+        ),
+    ];
+    for (what, from, to, expected) in cases {
+        let path = dir.path().join(format!("{}.fmu", what.replace(' ', "_")));
+        with_model_description(&feedthrough3(), &path, |xml| {
+            assert!(xml.contains(from), "{what}: `{from}` not in the XML");
+            xml.replacen(from, &to, 1)
+        });
+        let e = open_error(&path);
+        assert!(matches!(e, Error::ModelDescription { .. }), "{what}: {e}");
+        let text = e.to_string();
+        assert!(text.contains(expected), "{what}: {text}");
+        // Errors found while reading an element name its line.
+        if !what.contains("reference") && !what.contains("dimension") {
+            assert!(text.contains(": line "), "{what}: no line number in {text}");
+        }
+    }
+    // Truncated at any point: an error, never a panic.
+    let xml = {
+        let fmu = harness::import::unpack(&feedthrough3(), &Limits::default()).unwrap();
+        std::fs::read_to_string(fmu.directory().join("modelDescription.xml")).unwrap()
+    };
+    for cut in (0..xml.len()).step_by(97) {
+        let result = harness::ModelDescription::parse(Path::new("cut.fmu"), &xml[..cut]);
+        assert!(result.is_err(), "accepted when cut at byte {cut}");
+    }
 }
 
 #[test]

@@ -120,7 +120,8 @@ impl VarType {
     /// "a Real", "an Int8", for messages.
     pub fn with_article(self) -> String {
         let name = self.as_str();
-        let vowel = name.starts_with(['A', 'E', 'I', 'O', 'U']);
+        // "an Int8", "an Enumeration", but "a UInt8" (you-int).
+        let vowel = name.starts_with(['A', 'E', 'I', 'O']);
         format!("{} {name}", if vowel { "an" } else { "a" })
     }
 }
@@ -387,6 +388,10 @@ mod tests {
         assert_eq!(enum3.kind(), ValueKind::Int64);
         assert_eq!(float64.with_article(), "a Float64");
         assert_eq!(int32.with_article(), "an Int32");
+        assert_eq!(
+            VarType::Fmi3(fmi3::schema::VarType::UInt8).with_article(),
+            "a UInt8"
+        );
     }
 
     #[test]
