@@ -76,3 +76,35 @@ fn two_hundred_thousand_nested_unknown_elements_parse_in_linear_time() {
     assert!(md.variables.is_empty());
     assert!(elapsed < BOUND, "{elapsed:?}");
 }
+
+/// FMI 3.0 refers to variables by value reference (`<Output>`, `derivative`,
+/// `<Dimension valueReference>`): 400 000 variables, each an output sized by a
+/// structural parameter and listed in `<ModelStructure>`, resolve in linear time.
+#[test]
+fn four_hundred_thousand_fmi3_variables_resolve_their_references_in_linear_time() {
+    let n = 400_000;
+    let mut xml = String::from(
+        "<fmiModelDescription fmiVersion=\"3.0\" modelName=\"Big\" instantiationToken=\"{t}\">\n<CoSimulation modelIdentifier=\"Big\"/>\n<ModelVariables>\n<UInt64 name=\"n\" valueReference=\"1000000\" causality=\"structuralParameter\" variability=\"fixed\" start=\"2\"/>\n",
+    );
+    for i in 0..n {
+        xml.push_str(&format!(
+            "<Float64 name=\"y{i}\" valueReference=\"{i}\" causality=\"output\">\n  <Dimension valueReference=\"1000000\"/>\n</Float64>\n"
+        ));
+    }
+    xml.push_str("</ModelVariables>\n<ModelStructure>\n");
+    for i in (0..n).rev() {
+        xml.push_str(&format!(
+            "<Output valueReference=\"{i}\" dependencies=\"\"/>\n"
+        ));
+    }
+    xml.push_str("</ModelStructure>\n</fmiModelDescription>\n");
+    let started = Instant::now();
+    let md = ModelDescription::parse(Path::new("big3.fmu"), &xml).unwrap();
+    let elapsed = started.elapsed();
+    assert_eq!(md.variables.len(), n + 1);
+    assert_eq!(md.outputs.len(), n);
+    // The last <Output> names y0, variable 1 (after `n`).
+    assert_eq!(md.outputs[n - 1].variable, 1);
+    assert_eq!(md.shape(n, |_| None).unwrap(), [2]);
+    assert!(elapsed < BOUND, "{elapsed:?}");
+}
