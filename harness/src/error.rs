@@ -73,7 +73,8 @@ pub enum Error {
         fmu: PathBuf,
     },
 
-    /// `modelDescription.xml` is not well-formed or not a valid FMI 2.0 description.
+    /// `modelDescription.xml` is not well-formed or not a valid FMI 2.0 or 3.0
+    /// description.
     #[error("{}: modelDescription.xml: {message}", fmu.display())]
     ModelDescription {
         /// The `.fmu` file.
@@ -114,7 +115,8 @@ pub enum Error {
         source: libloading::Error,
     },
 
-    /// The shared library does not export one of the FMI 2.0 functions.
+    /// The shared library does not export one of the FMI 2.0 (or FMI 3.0 common and
+    /// Co-Simulation) functions.
     #[error("{}: `{member}` does not export `{symbol}`", fmu.display())]
     MissingSymbol {
         /// The `.fmu` file.

@@ -1,6 +1,7 @@
-//! A fixed-step FMI 2.0 Co-Simulation master that logs to MCAP.
+//! A fixed-step FMI 2.0 and FMI 3.0 Co-Simulation master that logs to MCAP.
 //!
-//! It runs any FMI 2.0 Co-Simulation FMUs: nothing in it knows a particular model.
+//! It runs any FMI 2.0 or FMI 3.0 Co-Simulation FMUs (without clocks), mixed in one
+//! scenario: nothing in it knows a particular model.
 //! The `cosim` binary (package `cosim`) is the command line over this library and
 //! the `an-choi` study crate beside it.
 //!

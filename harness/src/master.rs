@@ -1,6 +1,6 @@
 //! The fixed-step master algorithm.
 //!
-//! Roles are separate, as in libcosim: the *slaves* are the FMU [`Instance`]s, the
+//! Roles are separate, as in libcosim: the *slaves* are the FMU instances ([`CoSimInstance`]s), the
 //! *algorithm* is [`Simulation`] (exchange order and time grid), and recording is done
 //! by [`Observer`]s passed in from outside.
 //!
@@ -12,8 +12,8 @@
 //! 2. **record**: read every input and output of every instance (inputs from the
 //!    master's own copy of what it set) and hand the point to the observers; skipped
 //!    entirely when there are no observers;
-//! 3. **step**: `fmi2DoStep(t_k, step)` on every instance, unless `t_k` is the stop
-//!    time.
+//! 3. **step**: `fmi2DoStep(t_k, step)` (FMI 3.0: `fmi3DoStep`) on every instance,
+//!    unless `t_k` is the stop time.
 //!
 //! With [`Simulation::save_states_at`] every FMU's state is saved between 2 and 3 at
 //! one point; [`Simulation::run_resumed`] continues from such a save (see
@@ -24,8 +24,9 @@
 //! values.
 //!
 //! `fmi2Warning` is logged and the run goes on. An FMU that ends the run (its step
-//! returns `fmi2Discard` and `fmi2GetBooleanStatus(fmi2Terminated)` is true) ends it
-//! normally at its `fmi2LastSuccessfulTime`: the other instances finish that step,
+//! returns `fmi2Discard` and `fmi2GetBooleanStatus(fmi2Terminated)` is true; FMI 3.0:
+//! `fmi3DoStep` sets `terminateSimulation`, with OK, Warning or Discard) ends it
+//! normally at its last successful time: the other instances finish that step,
 //! the point at that time is exchanged (no input of the ending instance is set any
 //! more) and recorded, every instance is terminated
 //! ([`EndReason::EndedByFmu`]). Any other `fmi2Discard`, `fmi2Error` and `fmi2Fatal`

@@ -1,4 +1,5 @@
-//! Importing FMI 2.0 Co-Simulation FMUs: unpack, parse, load, instantiate.
+//! Importing FMI 2.0 and FMI 3.0 Co-Simulation FMUs: unpack, parse, load,
+//! instantiate.
 //!
 //! # Why libloading directly, and not the `fmi-rs` crate
 //!
@@ -20,7 +21,20 @@
 //!   build (`cc`) and more, on a 2-core machine, for the ~40 lines of symbol binding
 //!   that are actually needed.
 //!
-//! All unsafe code is in the private `ffi` module; everything public is safe.
+//! All unsafe code is in the private `ffi` (FMI 2.0) and `ffi3` (FMI 3.0) modules;
+//! everything public is safe.
+//!
+//! # FMI 3.0
+//!
+//! The same steps take an FMI 3.0 FMU: the reader sees `fmiVersion="3.0"` and reads
+//! the FMI 3.0 elements (`model_description3.rs`), [`UnpackedFmu::load`] takes the
+//! binary from `binaries/<platform tuple>/` ([`PLATFORM3`]) and binds the common and
+//! Co-Simulation functions of [`fmi3::fmi3_functions!`], and
+//! [`Fmu::instantiate_co_simulation`] gives a [`CoSimInstance`], the one type the
+//! master drives for either standard. Refused at load, with the reason: an FMU
+//! without `<CoSimulation>` (Model Exchange or Scheduled Execution only) and one with
+//! Clock variables (this master uses neither event mode nor clocks). `cosim
+//! linearize` and FMU states (`--save-state`, `--resume`) remain FMI 2.0 only.
 //!
 //! # Steps
 //!
@@ -29,7 +43,8 @@
 //!    `cosim info` needs.
 //! 2. [`UnpackedFmu::load`] checks that the FMU supports Co-Simulation, that
 //!    `binaries/<platform>/<modelIdentifier>.<ext>` exists, loads it privately
-//!    (`RTLD_LOCAL`), binds every FMI 2.0 function and checks `fmi2GetVersion`.
+//!    (`RTLD_LOCAL`), binds every FMI 2.0 function and checks `fmi2GetVersion`
+//!    (FMI 3.0: see below).
 //! 3. [`Fmu::instantiate`] calls `fmi2Instantiate` with the GUID from the XML and
 //!    returns an [`Instance`]; [`Fmu::instantiate_model_exchange`] does the same for
 //!    Model Exchange (for an FMU that declares both interfaces in one binary).

@@ -1,4 +1,5 @@
-//! `modelDescription.xml` of an FMI 2.0 FMU, parsed with quick-xml.
+//! `modelDescription.xml` of an FMI 2.0 or FMI 3.0 FMU, parsed with quick-xml (the
+//! FMI 3.0 elements in `model_description3.rs`, by the same parser).
 //!
 //! Only what an importer needs is kept: the model's identity and GUID, its
 //! Co-Simulation (and Model Exchange) capabilities, the default experiment, log
