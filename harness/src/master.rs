@@ -1,8 +1,9 @@
 //! The fixed-step master algorithm.
 //!
-//! Roles are separate, as in libcosim: the *slaves* are the FMU instances ([`CoSimInstance`]s), the
-//! *algorithm* is [`Simulation`] (exchange order and time grid), and recording is done
-//! by [`Observer`]s passed in from outside.
+//! Roles are separate, as in libcosim: the *slaves* are the FMU instances
+//! ([`CoSimInstance`]s, of either standard), the *algorithm* is [`Simulation`]
+//! (exchange order and time grid), and recording is done by [`Observer`]s passed in
+//! from outside.
 //!
 //! At every communication point `t_k = start + k * step` (integer nanoseconds):
 //!
