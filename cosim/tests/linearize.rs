@@ -316,3 +316,90 @@ fn fmus_without_directional_derivatives_are_refused() {
         assert!(err.contains(name), "names the FMU: {err}");
     }
 }
+
+fn reference3(model: &str) -> std::path::PathBuf {
+    let path = workspace_root()
+        .join("../shared/reference-fmus/fmi3")
+        .join(format!("{model}.fmu"));
+    assert!(path.is_file(), "{} is missing", path.display());
+    path
+}
+
+/// FMI 3.0 through Model Exchange: the Reference FMUs declare no directional
+/// derivatives, so the columns are central differences of exactly linear models.
+#[test]
+fn fmi3_reference_fmus_linearize_through_model_exchange() {
+    let lin = linearize(
+        &reference3("Dahlquist"),
+        &["k=3".to_string(), "x=2".to_string()],
+    )
+    .unwrap();
+    assert_eq!(lin.interface, Interface::ModelExchange);
+    assert_eq!(lin.states, ["x"]);
+    assert_eq!(lin.derivatives, ["der(x)"]);
+    assert_eq!(lin.outputs, ["x"]);
+    assert_eq!(lin.state_values, [2.0]);
+    assert_close(
+        &DMatrix::from_row_slice(1, 1, &[-3.0]),
+        lin.a.as_ref().unwrap(),
+        1e-6,
+        "Dahlquist A",
+    );
+    assert_close(
+        &DMatrix::from_row_slice(1, 1, &[1.0]),
+        lin.c.as_ref().unwrap(),
+        1e-6,
+        "Dahlquist C",
+    );
+    assert!((lin.eigenvalues[0].re + 3.0).abs() < 1e-6);
+    assert!(lin.notes.iter().any(|n| n.contains("central differences")));
+
+    let lin = linearize(&reference3("BouncingBall"), &[]).unwrap();
+    assert_eq!(lin.states, ["h", "v"]);
+    assert_close(
+        &DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]),
+        lin.a.as_ref().unwrap(),
+        1e-6,
+        "BouncingBall A",
+    );
+    assert_close(
+        &DMatrix::identity(2, 2),
+        lin.c.as_ref().unwrap(),
+        1e-6,
+        "BouncingBall C",
+    );
+
+    // Feedthrough: no states; D of its continuous Float64 input (the discrete one
+    // cannot be moved in continuous-time mode).
+    let lin = linearize(
+        &reference3("Feedthrough"),
+        &["Float64_continuous_input=2".to_string()],
+    )
+    .unwrap();
+    assert!(lin.states.is_empty());
+    assert_eq!(lin.inputs, ["Float64_continuous_input"]);
+    assert_eq!(lin.input_values, [2.0]);
+    assert_eq!(
+        lin.outputs,
+        ["Float64_continuous_output", "Float64_discrete_output"]
+    );
+    assert_close(
+        &DMatrix::from_row_slice(2, 1, &[1.0, 0.0]),
+        &lin.d,
+        1e-6,
+        "Feedthrough D",
+    );
+}
+
+#[test]
+fn an_fmi3_fmu_without_model_exchange_is_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let copy = dir.path().join("cs_only.fmu");
+    with_model_description(&reference3("Dahlquist"), &copy, |xml| {
+        let start = xml.find("<ModelExchange").unwrap();
+        let end = start + xml[start..].find("/>").unwrap() + 2;
+        format!("{}{}", &xml[..start], &xml[end..])
+    });
+    let err = one_line_error(&cosim(&["linearize", copy.to_str().unwrap()]));
+    assert!(err.contains("FMI 3.0 FMU without <ModelExchange>"), "{err}");
+}

@@ -21,6 +21,20 @@
 //! A Co-Simulation FMU exposes no continuous states, so only `D`, the outputs with
 //! respect to the inputs, is computed, after `fmi2ExitInitializationMode`.
 //!
+//! # FMI 3.0 (Model Exchange)
+//!
+//! The same steps with the FMI 3.0 calls (`fmi3InstantiateModelExchange`,
+//! `fmi3EnterInitializationMode`, `fmi3UpdateDiscreteStates`,
+//! `fmi3EnterContinuousTimeMode`, `fmi3GetContinuousStates`); states, inputs and
+//! outputs are the scalar Float64 ones (inputs: the continuous ones). The columns come from
+//! `fmi3GetDirectionalDerivative` when `<ModelExchange>` declares
+//! `providesDirectionalDerivatives`, otherwise from central differences: state `j`
+//! (with `fmi3SetContinuousStates`) or input `j` (with `fmi3SetFloat64`) moved by
+//! `±h`, `h = 1e-6 max(1, |value|)`, the derivatives
+//! (`fmi3GetContinuousStateDerivatives`) and outputs (`fmi3GetFloat64`) read at both,
+//! and the value put back; a note says which. An FMI 3.0 FMU without
+//! `<ModelExchange>` is refused: a Co-Simulation FMI 3.0 FMU is not linearized.
+//!
 //! The eigenvalues of `A` come from nalgebra's real Schur form, sorted by decreasing
 //! real part.
 
@@ -30,7 +44,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Complex, DMatrix};
 
 use crate::error::{Error, Result};
-use crate::import::{Causality, Fmu, Instance, ModelDescription, Value, VarType};
+use crate::import::{Causality, Fmu, Instance, ModelDescription, Value, ValueKind, VarType};
 use crate::scenario::did_you_mean;
 
 /// The interface an FMU was linearized through.
@@ -219,6 +233,9 @@ fn sorted_eigenvalues(a: &DMatrix<f64>) -> Vec<Complex<f64>> {
 /// initialization). See the [module documentation](self).
 pub fn linearize(path: &Path, at: &[String]) -> Result<Linearization> {
     let fmu = Fmu::open(path)?;
+    if fmu.is_fmi3() {
+        return linearize3(path, &fmu, at);
+    }
     let md = fmu.model_description_arc();
     let fail = |message: String| Error::Linearize {
         fmu: path.to_owned(),
@@ -386,6 +403,228 @@ pub fn linearize(path: &Path, at: &[String]) -> Result<Linearization> {
         a,
         b,
         c,
+        d,
+        eigenvalues,
+        notes,
+    })
+}
+
+/// The relative step of the central differences of FMI 3.0 linearization.
+const DIFFERENCE_STEP: f64 = 1e-6;
+
+/// [`linearize`] for an FMI 3.0 FMU, through Model Exchange (see the module
+/// documentation).
+fn linearize3(path: &Path, fmu: &Fmu, at: &[String]) -> Result<Linearization> {
+    let md = fmu.model_description_arc();
+    let fail = |message: String| Error::Linearize {
+        fmu: path.to_owned(),
+        message,
+    };
+    let Some(me) = &md.model_exchange else {
+        return Err(fail(format!(
+            "{} is an FMI 3.0 FMU without <ModelExchange>; FMI 3.0 FMUs are linearized \
+             through Model Exchange only",
+            md.model_name
+        )));
+    };
+    let directional = me.provides_directional_derivative;
+    let float64 = |i: usize| {
+        let v = &md.variables[i];
+        v.var_type.kind() == ValueKind::Float64 && !v.is_array()
+    };
+    let (derivative_indices, state_indices): (Vec<usize>, Vec<usize>) = md
+        .derivatives
+        .iter()
+        .filter_map(|u| Some((u.variable, md.variables[u.variable].derivative?)))
+        .unzip();
+    let (settings, operating_point) = resolve_settings(&md, &state_indices, at)?;
+    // Continuous inputs: a discrete one can be set only at events, not in the
+    // continuous-time mode the columns are taken in.
+    let input_indices: Vec<usize> = (0..md.variables.len())
+        .filter(|&i| {
+            let v = &md.variables[i];
+            v.causality == Causality::Input
+                && v.variability == crate::import::Variability::Continuous
+                && float64(i)
+        })
+        .collect();
+    let output_indices: Vec<usize> = md
+        .outputs
+        .iter()
+        .map(|u| u.variable)
+        .filter(|&i| float64(i))
+        .collect();
+    let vrs = |indices: &[usize]| -> Vec<u32> {
+        indices
+            .iter()
+            .map(|&i| md.variables[i].value_reference)
+            .collect()
+    };
+    let names = |indices: &[usize]| -> Vec<String> {
+        indices
+            .iter()
+            .map(|&i| md.variables[i].name.clone())
+            .collect()
+    };
+
+    let mut any = fmu.instantiate_model_exchange3("linearize")?;
+    for setting in &settings {
+        if let Setting::Start(vr, value) = setting {
+            let kind = md
+                .variables
+                .iter()
+                .find(|v| v.value_reference == *vr)
+                .map_or(ValueKind::Float64, |v| v.var_type.kind());
+            any.set_value(*vr, kind, value)?;
+        }
+    }
+    let Some(instance) = any.as_fmi3() else {
+        return Err(fail("not an FMI 3.0 instance".to_string()));
+    };
+    let start = md
+        .default_experiment
+        .and_then(|d| d.start_time)
+        .unwrap_or(0.0);
+    instance.enter_initialization_mode(start, None)?;
+    instance.exit_initialization_mode()?;
+    let mut iterations = 0;
+    loop {
+        let (again, terminate) = instance.update_discrete_states()?;
+        if terminate {
+            return Err(fail(
+                "the FMU asked to terminate during its initial event iteration".to_string(),
+            ));
+        }
+        if !again {
+            break;
+        }
+        iterations += 1;
+        if iterations >= 1000 {
+            return Err(fail(
+                "the initial event iteration did not settle after 1000 \
+                 fmi3UpdateDiscreteStates calls"
+                    .to_string(),
+            ));
+        }
+    }
+    instance.enter_continuous_time_mode()?;
+    let nx = state_indices.len();
+    let mut x = vec![0.0; nx];
+    instance.get_continuous_states(&mut x)?;
+    let mut changed = false;
+    for setting in &settings {
+        if let Setting::State(position, value) = setting {
+            x[*position] = *value;
+            changed = true;
+        }
+    }
+    if changed {
+        instance.set_continuous_states(&x)?;
+    }
+    let (derivative_vrs, state_vrs, input_vrs, output_vrs) = (
+        vrs(&derivative_indices),
+        vrs(&state_indices),
+        vrs(&input_indices),
+        vrs(&output_indices),
+    );
+    let mut u = vec![0.0; input_vrs.len()];
+    instance.get_float64(&input_vrs, &mut u)?;
+
+    let mut notes = Vec::new();
+    if nx == 0 {
+        notes.push("the FMU declares no continuous states: A, B and C are empty".to_string());
+    }
+    let (a, b, c, d) = if directional {
+        let mut jacobian3 = |unknowns: &[u32], knowns: &[u32]| -> Result<DMatrix<f64>> {
+            let mut m = DMatrix::zeros(unknowns.len(), knowns.len());
+            let mut column = vec![0.0; unknowns.len()];
+            for (j, &known) in knowns.iter().enumerate() {
+                if unknowns.is_empty() {
+                    break;
+                }
+                instance.get_directional_derivative(unknowns, &[known], &[1.0], &mut column)?;
+                for (i, &v) in column.iter().enumerate() {
+                    m[(i, j)] = v;
+                }
+            }
+            Ok(m)
+        };
+        (
+            jacobian3(&derivative_vrs, &state_vrs)?,
+            jacobian3(&derivative_vrs, &input_vrs)?,
+            jacobian3(&output_vrs, &state_vrs)?,
+            jacobian3(&output_vrs, &input_vrs)?,
+        )
+    } else {
+        notes.push(format!(
+            "the FMU declares no directional derivatives: A, B, C and D are central \
+             differences with the step {DIFFERENCE_STEP:e} max(1, |value|)"
+        ));
+        // Column j of [A; C] (or [B; D]): (f(v + h e_j) - f(v - h e_j)) / 2h, with
+        // f = (derivatives, outputs).
+        let response = |instance: &mut crate::import::Instance3,
+                        dx: &mut [f64],
+                        y: &mut [f64]|
+         -> Result<()> {
+            instance.get_continuous_state_derivatives(dx)?;
+            instance.get_float64(&output_vrs, y)
+        };
+        let (mut a, mut c) = (DMatrix::zeros(nx, nx), DMatrix::zeros(output_vrs.len(), nx));
+        let (mut b, mut d) = (
+            DMatrix::zeros(nx, input_vrs.len()),
+            DMatrix::zeros(output_vrs.len(), input_vrs.len()),
+        );
+        let (mut dx_plus, mut dx_minus) = (vec![0.0; nx], vec![0.0; nx]);
+        let (mut y_plus, mut y_minus) = (vec![0.0; output_vrs.len()], vec![0.0; output_vrs.len()]);
+        for j in 0..nx {
+            let h = DIFFERENCE_STEP * x[j].abs().max(1.0);
+            let mut moved = x.clone();
+            moved[j] = x[j] + h;
+            instance.set_continuous_states(&moved)?;
+            response(instance, &mut dx_plus, &mut y_plus)?;
+            moved[j] = x[j] - h;
+            instance.set_continuous_states(&moved)?;
+            response(instance, &mut dx_minus, &mut y_minus)?;
+            instance.set_continuous_states(&x)?;
+            for i in 0..nx {
+                a[(i, j)] = (dx_plus[i] - dx_minus[i]) / (2.0 * h);
+            }
+            for i in 0..output_vrs.len() {
+                c[(i, j)] = (y_plus[i] - y_minus[i]) / (2.0 * h);
+            }
+        }
+        for (j, &vr) in input_vrs.iter().enumerate() {
+            let h = DIFFERENCE_STEP * u[j].abs().max(1.0);
+            instance.set_float64(&[vr], &[u[j] + h])?;
+            response(instance, &mut dx_plus, &mut y_plus)?;
+            instance.set_float64(&[vr], &[u[j] - h])?;
+            response(instance, &mut dx_minus, &mut y_minus)?;
+            instance.set_float64(&[vr], &[u[j]])?;
+            for i in 0..nx {
+                b[(i, j)] = (dx_plus[i] - dx_minus[i]) / (2.0 * h);
+            }
+            for i in 0..output_vrs.len() {
+                d[(i, j)] = (y_plus[i] - y_minus[i]) / (2.0 * h);
+            }
+        }
+        (a, b, c, d)
+    };
+    instance.terminate()?;
+    let eigenvalues = sorted_eigenvalues(&a);
+    Ok(Linearization {
+        fmu: path.to_owned(),
+        model_name: md.model_name.clone(),
+        interface: Interface::ModelExchange,
+        operating_point,
+        states: names(&state_indices),
+        derivatives: names(&derivative_indices),
+        inputs: names(&input_indices),
+        outputs: names(&output_indices),
+        state_values: x,
+        input_values: u,
+        a: Some(a),
+        b: Some(b),
+        c: Some(c),
         d,
         eigenvalues,
         notes,

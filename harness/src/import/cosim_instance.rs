@@ -159,6 +159,14 @@ impl CoSimInstance {
         }
     }
 
+    /// The FMI 3.0 instance, if it is one (Model Exchange for `cosim linearize`).
+    pub fn as_fmi3(&mut self) -> Option<&mut Instance3> {
+        match self {
+            CoSimInstance::Fmi3(i) => Some(i),
+            CoSimInstance::Fmi2(_) => None,
+        }
+    }
+
     /// `fmi2SetDebugLogging` / `fmi3SetDebugLogging` (all categories).
     pub fn set_debug_logging(&mut self, on: bool) -> Result<(), Error> {
         match self {
@@ -175,7 +183,7 @@ impl CoSimInstance {
     pub fn enter_initialization_mode(&mut self, start: f64, stop: f64) -> Result<(), Error> {
         match self {
             CoSimInstance::Fmi2(i) => i.enter_initialization_mode(),
-            CoSimInstance::Fmi3(i) => i.enter_initialization_mode(start, stop),
+            CoSimInstance::Fmi3(i) => i.enter_initialization_mode(start, Some(stop)),
         }
     }
 

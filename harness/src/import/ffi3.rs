@@ -38,6 +38,26 @@ macro_rules! function_table {
             $( $s: fmi3::ffi::$st, )*
         }
 
+        /// The 10 Model Exchange functions, bound only for an instance created for
+        /// Model Exchange, so that a Co-Simulation-only binary still loads.
+        #[allow(dead_code)]
+        #[derive(Clone, Copy)]
+        struct MeFunctions3 {
+            $( $m: fmi3::ffi::$mt, )*
+        }
+
+        impl MeFunctions3 {
+            /// As [`Functions3::bind`].
+            ///
+            /// # Safety
+            /// As [`Functions3::bind`].
+            unsafe fn bind(library: &libloading::Library) -> Result<MeFunctions3, &'static str> {
+                Ok(MeFunctions3 {
+                    $( $m: unsafe { bind_symbol(library, stringify!($ms))? }, )*
+                })
+            }
+        }
+
         impl Functions3 {
             /// Looks every symbol up; the error is the first missing name.
             ///
@@ -165,6 +185,8 @@ pub struct Instance3 {
     pointers: Vec<*const c_char>,
     binaries: Vec<fmi3Binary>,
     sizes: Vec<usize>,
+    /// The Model Exchange functions, for an instance created for Model Exchange.
+    model_exchange: Option<MeFunctions3>,
     sink: Box<LogSink>,
     _c_strings: [CString; 3],
 }
@@ -267,6 +289,7 @@ impl Instance3 {
             pointers: Vec::new(),
             binaries: Vec::new(),
             sizes: Vec::new(),
+            model_exchange: None,
             sink,
             _c_strings: [c_name, c_token, c_path],
         })
@@ -388,11 +411,17 @@ impl Instance3 {
         })
     }
 
-    /// `fmi3EnterInitializationMode` without tolerance, from `start` to `stop`.
-    pub fn enter_initialization_mode(&mut self, start: f64, stop: f64) -> Result<(), Error> {
+    /// `fmi3EnterInitializationMode` without tolerance, from `start` (to `stop`, if
+    /// given).
+    pub fn enter_initialization_mode(
+        &mut self,
+        start: f64,
+        stop: Option<f64>,
+    ) -> Result<(), Error> {
+        let (defined, stop) = (stop.is_some(), stop.unwrap_or(0.0));
         // SAFETY: a live instance.
         self.call("fmi3EnterInitializationMode", |f, i| unsafe {
-            (f.enter_initialization_mode)(i, false, 0.0, start, true, stop)
+            (f.enter_initialization_mode)(i, false, 0.0, start, defined, stop)
         })?;
         self.state = State::Initializing;
         Ok(())
@@ -620,6 +649,179 @@ impl Instance3 {
         self.sizes = sizes;
         self.binaries = pointers;
         result
+    }
+}
+
+/// Model Exchange and directional derivatives (`cosim linearize`).
+impl Instance3 {
+    /// `fmi3InstantiateModelExchange`; the Model Exchange functions are bound first
+    /// (a missing one is [`Error::Instantiate`] naming it).
+    pub(crate) fn instantiate_model_exchange(
+        library: Arc<Library3>,
+        name: &str,
+        token: &str,
+        resource_path: &str,
+    ) -> Result<Instance3, Error> {
+        let failed = |message: String| Error::Instantiate {
+            call: "fmi3InstantiateModelExchange",
+            instance: name.to_string(),
+            message,
+        };
+        if library.is_fatal() {
+            return Err(failed(
+                "an earlier call to this FMU returned fmi3Fatal".into(),
+            ));
+        }
+        // SAFETY: FMI 3.0 Model Exchange symbols with the declared signatures, valid
+        // while `library` (held by the instance) is loaded.
+        let functions = unsafe { MeFunctions3::bind(&library.library) }.map_err(|symbol| {
+            failed(format!(
+                "the FMU declares Model Exchange, but its binary does not export `{symbol}`"
+            ))
+        })?;
+        let c_name = CString::new(name).map_err(|_| failed("the name contains NUL".into()))?;
+        let c_token = CString::new(token).map_err(|_| failed("the token contains NUL".into()))?;
+        let c_path =
+            CString::new(resource_path).map_err(|_| failed("the path contains NUL".into()))?;
+        let sink = Box::new(LogSink::default());
+        // SAFETY: valid strings and the boxed sink, which outlive the instance.
+        let instance = unsafe {
+            (library.functions.instantiate_model_exchange)(
+                c_name.as_ptr(),
+                c_token.as_ptr(),
+                c_path.as_ptr(),
+                false,
+                false,
+                &*sink as *const LogSink as *mut c_void,
+                Some(log_message),
+            )
+        };
+        let Some(instance) = NonNull::new(instance) else {
+            let message = sink
+                .last_since(0)
+                .unwrap_or_else(|| "it returned NULL without a log message".to_string());
+            return Err(failed(message));
+        };
+        Ok(Instance3 {
+            library,
+            instance,
+            name: name.to_string(),
+            state: State::Instantiated,
+            pointers: Vec::new(),
+            binaries: Vec::new(),
+            sizes: Vec::new(),
+            model_exchange: Some(functions),
+            sink,
+            _c_strings: [c_name, c_token, c_path],
+        })
+    }
+
+    /// Runs one Model Exchange call; refused if the instance is for Co-Simulation.
+    fn call_me(
+        &mut self,
+        call: &'static str,
+        f: impl FnOnce(&MeFunctions3, fmi3Instance) -> fmi3Status,
+    ) -> Result<(), Error> {
+        if self.library.is_fatal() {
+            return Err(self.refused_after_fatal(call));
+        }
+        let Some(functions) = self.model_exchange else {
+            return Err(Error::Fmi {
+                instance: self.name.clone(),
+                call,
+                status: Status::Error,
+                time_ns: None,
+                message: "not called: the instance was created for Co-Simulation".to_string(),
+            });
+        };
+        let before = self.sink.received();
+        let raw = f(&functions, self.raw());
+        self.check(call, raw, before)
+    }
+
+    /// `fmi3UpdateDiscreteStates`: returns `(discreteStatesNeedUpdate,
+    /// terminateSimulation)`.
+    pub fn update_discrete_states(&mut self) -> Result<(bool, bool), Error> {
+        let (mut again, mut terminate, mut nominals, mut values, mut defined) =
+            (false, false, false, false, false);
+        let mut next = 0.0;
+        // SAFETY: a live instance and valid out-pointers.
+        self.call("fmi3UpdateDiscreteStates", |f, i| unsafe {
+            (f.update_discrete_states)(
+                i,
+                &mut again,
+                &mut terminate,
+                &mut nominals,
+                &mut values,
+                &mut defined,
+                &mut next,
+            )
+        })?;
+        Ok((again, terminate))
+    }
+
+    /// `fmi3EnterContinuousTimeMode`.
+    pub fn enter_continuous_time_mode(&mut self) -> Result<(), Error> {
+        // SAFETY: a live instance.
+        self.call_me("fmi3EnterContinuousTimeMode", |f, i| unsafe {
+            (f.enter_continuous_time_mode)(i)
+        })
+    }
+
+    /// `fmi3GetContinuousStates`; `out.len()` is the number of states.
+    pub fn get_continuous_states(&mut self, out: &mut [f64]) -> Result<(), Error> {
+        // SAFETY: the buffer holds `out.len()` values.
+        self.call_me("fmi3GetContinuousStates", |f, i| unsafe {
+            (f.get_continuous_states)(i, out.as_mut_ptr(), out.len())
+        })
+    }
+
+    /// `fmi3SetContinuousStates`.
+    pub fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), Error> {
+        // SAFETY: the buffer holds `x.len()` values.
+        self.call_me("fmi3SetContinuousStates", |f, i| unsafe {
+            (f.set_continuous_states)(i, x.as_ptr(), x.len())
+        })
+    }
+
+    /// `fmi3GetContinuousStateDerivatives`, in the order of
+    /// `<ContinuousStateDerivative>`.
+    pub fn get_continuous_state_derivatives(&mut self, out: &mut [f64]) -> Result<(), Error> {
+        // SAFETY: the buffer holds `out.len()` values.
+        self.call_me("fmi3GetContinuousStateDerivatives", |f, i| unsafe {
+            (f.get_continuous_state_derivatives)(i, out.as_mut_ptr(), out.len())
+        })
+    }
+
+    /// `fmi3GetDirectionalDerivative`: `sensitivity = J seed` for the `unknowns`
+    /// with respect to the `knowns` (scalar Float64 value references).
+    ///
+    /// # Panics
+    /// If the seed and the knowns, or the sensitivity and the unknowns, differ in
+    /// length.
+    pub fn get_directional_derivative(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        seed: &[f64],
+        sensitivity: &mut [f64],
+    ) -> Result<(), Error> {
+        assert_eq!(knowns.len(), seed.len());
+        assert_eq!(unknowns.len(), sensitivity.len());
+        // SAFETY: each buffer holds as many values as its length argument says.
+        self.call("fmi3GetDirectionalDerivative", |f, i| unsafe {
+            (f.get_directional_derivative)(
+                i,
+                unknowns.as_ptr(),
+                unknowns.len(),
+                knowns.as_ptr(),
+                knowns.len(),
+                seed.as_ptr(),
+                seed.len(),
+                sensitivity.as_mut_ptr(),
+                sensitivity.len(),
+            )
+        })
     }
 }
 

@@ -502,6 +502,46 @@ impl Fmu {
         })
     }
 
+    /// `fmi3InstantiateModelExchange` of an FMI 3.0 FMU, as a [`CoSimInstance`]
+    /// (whose [`as_fmi3`](CoSimInstance::as_fmi3) reaches the Model Exchange calls).
+    /// The FMU must declare `<ModelExchange>` with the same `modelIdentifier` as
+    /// `<CoSimulation>` (the binary loaded).
+    pub fn instantiate_model_exchange3(&self, name: &str) -> Result<CoSimInstance> {
+        let md = &self.model_description;
+        let unsupported = |reason: String| Error::Unsupported {
+            fmu: self.path.clone(),
+            reason,
+        };
+        let Loaded::Fmi3(library) = &self.library else {
+            return Err(unsupported("it is not an FMI 3.0 FMU".into()));
+        };
+        let Some(me) = &md.model_exchange else {
+            return Err(unsupported(
+                "the FMU does not declare Model Exchange (no <ModelExchange> element)".into(),
+            ));
+        };
+        if md
+            .co_simulation
+            .as_ref()
+            .map(|cs| cs.model_identifier.as_str())
+            != Some(me.model_identifier.as_str())
+        {
+            return Err(unsupported(format!(
+                "its Model Exchange binary `{}` differs from the Co-Simulation one; only FMUs \
+                 with one binary for both are supported",
+                me.model_identifier
+            )));
+        }
+        Ok(CoSimInstance::Fmi3(
+            ffi3::Instance3::instantiate_model_exchange(
+                Arc::clone(library),
+                name,
+                &md.guid,
+                &self.resource_uri,
+            )?,
+        ))
+    }
+
     /// `fmi2Instantiate` for Model Exchange. The FMU must declare `<ModelExchange>`
     /// with the same `modelIdentifier` as `<CoSimulation>` (one binary for both, which
     /// is the binary loaded); the Model Exchange functions are bound now.
