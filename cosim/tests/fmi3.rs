@@ -184,25 +184,49 @@ fn set_overrides_fmi3_start_values_by_their_type() {
     );
 }
 
+/// `--save-state` and `--resume` with FMI 3.0 FMUs (fmi3GetFMUState,
+/// fmi3SerializeFMUState and back): BouncingBall saved at t = 1 s and resumed gives
+/// exactly the points of the uninterrupted run from there on, its bounces included,
+/// mixed with an FMI 2.0 FMU in the same scenario.
 #[test]
-fn fmi3_fmus_are_refused_where_only_fmi2_is_supported() {
+fn fmi3_states_save_and_resume_exactly() {
     let dir = tempfile::tempdir().unwrap();
-    let scenario = scenario_file(dir.path());
+    let scenario = dir.path().join("bb.toml");
+    let text = format!(
+        "step = 0.01\nstop_time = 3\n[fmus.ball]\npath = {:?}\n[fmus.d2]\npath = {:?}\n",
+        fmi3("BouncingBall"),
+        workspace_root().join("../shared/reference-fmus/fmi2/Dahlquist.fmu")
+    );
+    std::fs::write(&scenario, text).unwrap();
+    let full = dir.path().join("full.mcap");
+    let saved = dir.path().join("saved.mcap");
+    let resumed = dir.path().join("resumed.mcap");
     let state = dir.path().join("state.json");
+    let o = cosim_without_fmus(&["run", arg(&scenario), "--out", arg(&full)]);
+    assert!(o.status.success(), "{}", stderr(&o));
     let o = cosim_without_fmus(&[
         "run",
         arg(&scenario),
         "--out",
-        arg(&dir.path().join("s.mcap")),
+        arg(&saved),
         "--save-state",
         arg(&state),
         "--at",
-        "0.2",
+        "1",
     ]);
-    let e = one_line_error(&o);
-    assert!(
-        e.contains("is an FMI 3.0 FMU") && e.contains("FMI 2.0 FMUs only"),
-        "{e}"
-    );
-    assert!(!state.exists());
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(state.is_file());
+    let o = cosim_without_fmus(&["run", "--resume", arg(&state), "--out", arg(&resumed)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (full, resumed) = (read_mcap(&full), read_mcap(&resumed));
+    for topic in ["/ball", "/d2"] {
+        let whole = &full.topics[topic];
+        let rest = &resumed.topics[topic];
+        assert_eq!(whole.len(), 301, "{topic}");
+        assert_eq!(rest.len(), 201, "{topic}: points 100..=300");
+        for (a, b) in whole[100..].iter().zip(rest) {
+            assert_eq!(a.log_time, b.log_time, "{topic}");
+            assert_eq!(a.json, b.json, "{topic} at {} ns", a.log_time);
+        }
+    }
 }

@@ -225,6 +225,23 @@ impl CoSimInstance {
         }
     }
 
+    /// The complete state as bytes (`fmi2GetFMUstate` / `fmi3GetFMUState` and their
+    /// serialization); only the same FMU can read them back.
+    pub fn serialize_state(&mut self) -> Result<Vec<u8>, Error> {
+        match self {
+            CoSimInstance::Fmi2(i) => i.serialize_state(),
+            CoSimInstance::Fmi3(i) => i.serialize_state(),
+        }
+    }
+
+    /// Restores bytes of [`serialize_state`](Self::serialize_state).
+    pub fn restore_serialized_state(&mut self, bytes: &[u8]) -> Result<(), Error> {
+        match self {
+            CoSimInstance::Fmi2(i) => i.restore_serialized_state(bytes),
+            CoSimInstance::Fmi3(i) => i.restore_serialized_state(bytes),
+        }
+    }
+
     /// `fmi2Terminate` / `fmi3Terminate`, if initialized.
     pub fn terminate(&mut self) -> Result<(), Error> {
         match self {

@@ -652,6 +652,61 @@ impl Instance3 {
     }
 }
 
+/// FMU states (`cosim run --save-state`, `--resume`).
+impl Instance3 {
+    /// `fmi3FreeFMUState`, ignoring its status (the state is gone either way).
+    fn free_state(&mut self, mut state: fmi3::ffi::fmi3FMUState) {
+        if state.is_null() || self.library.is_fatal() {
+            return;
+        }
+        // SAFETY: `state` came from this instance and is freed once, here.
+        let _ = self.call("fmi3FreeFMUState", |f, i| unsafe {
+            (f.free_fmu_state)(i, &mut state)
+        });
+    }
+
+    /// The instance's complete state as bytes: `fmi3GetFMUState`,
+    /// `fmi3SerializedFMUStateSize`, `fmi3SerializeFMUState`, `fmi3FreeFMUState`.
+    pub fn serialize_state(&mut self) -> Result<Vec<u8>, Error> {
+        let mut state: fmi3::ffi::fmi3FMUState = std::ptr::null_mut();
+        // SAFETY: a live instance and a valid out-pointer (NULL asks for a new state).
+        self.call("fmi3GetFMUState", |f, i| unsafe {
+            (f.get_fmu_state)(i, &mut state)
+        })?;
+        let result = (|| {
+            let mut size = 0usize;
+            // SAFETY: `state` is this instance's; `size` a valid out-pointer.
+            self.call("fmi3SerializedFMUStateSize", |f, i| unsafe {
+                (f.serialized_fmu_state_size)(i, state, &mut size)
+            })?;
+            let mut bytes = vec![0u8; size];
+            // SAFETY: the buffer holds exactly `size` bytes.
+            self.call("fmi3SerializeFMUState", |f, i| unsafe {
+                (f.serialize_fmu_state)(i, state, bytes.as_mut_ptr(), size)
+            })?;
+            Ok(bytes)
+        })();
+        self.free_state(state);
+        result
+    }
+
+    /// Restores bytes of [`serialize_state`](Self::serialize_state):
+    /// `fmi3DeserializeFMUState`, `fmi3SetFMUState`, `fmi3FreeFMUState`.
+    pub fn restore_serialized_state(&mut self, bytes: &[u8]) -> Result<(), Error> {
+        let mut state: fmi3::ffi::fmi3FMUState = std::ptr::null_mut();
+        // SAFETY: the buffer holds `bytes.len()` bytes; `state` a valid out-pointer.
+        self.call("fmi3DeserializeFMUState", |f, i| unsafe {
+            (f.deserialize_fmu_state)(i, bytes.as_ptr(), bytes.len(), &mut state)
+        })?;
+        // SAFETY: `state` was just created by this instance.
+        let result = self.call("fmi3SetFMUState", |f, i| unsafe {
+            (f.set_fmu_state)(i, state)
+        });
+        self.free_state(state);
+        result
+    }
+}
+
 /// Model Exchange and directional derivatives (`cosim linearize`).
 impl Instance3 {
     /// `fmi3InstantiateModelExchange`; the Model Exchange functions are bound first

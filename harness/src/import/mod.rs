@@ -33,8 +33,9 @@
 //! [`Fmu::instantiate_co_simulation`] gives a [`CoSimInstance`], the one type the
 //! master drives for either standard. Refused at load, with the reason: an FMU
 //! without `<CoSimulation>` (Model Exchange or Scheduled Execution only) and one with
-//! Clock variables (this master uses neither event mode nor clocks). `cosim
-//! linearize` and FMU states (`--save-state`, `--resume`) remain FMI 2.0 only.
+//! Clock variables (this master uses neither event mode nor clocks). FMU states
+//! (`--save-state`, `--resume`) go through [`CoSimInstance::serialize_state`];
+//! `cosim linearize` through [`Fmu::instantiate_model_exchange3`].
 //!
 //! # Steps
 //!

@@ -31,21 +31,21 @@ impl Simulation {
     pub fn check_state_support(&self, what: &str) -> Result<()> {
         for slave in &self.slaves {
             let md = slave.fmu.model_description();
-            if slave.fmu.is_fmi3() {
-                return Err(Error::Unsupported {
-                    fmu: slave.fmu.path().to_owned(),
-                    reason: format!(
-                        "instance `{}` ({}) is an FMI 3.0 FMU; {what} supports FMI 2.0 FMUs only",
-                        slave.name, md.model_name
-                    ),
-                });
-            }
+            let fmi3 = md.is_fmi3();
             let (get_set, serialize) = md.co_simulation.as_ref().map_or((false, false), |cs| {
                 (cs.can_get_and_set_fmu_state, cs.can_serialize_fmu_state)
             });
             let missing: Vec<&str> = [
-                (!get_set).then_some("canGetAndSetFMUstate"),
-                (!serialize).then_some("canSerializeFMUstate"),
+                (!get_set).then_some(if fmi3 {
+                    "canGetAndSetFMUState"
+                } else {
+                    "canGetAndSetFMUstate"
+                }),
+                (!serialize).then_some(if fmi3 {
+                    "canSerializeFMUState"
+                } else {
+                    "canSerializeFMUstate"
+                }),
             ]
             .into_iter()
             .flatten()
@@ -117,7 +117,7 @@ impl Simulation {
             instances.push(InstanceState {
                 name: slave.name.clone(),
                 guid: slave.fmu.model_description().guid.clone(),
-                state: fmi2_only(instance)?.serialize_state()?,
+                state: instance.serialize_state()?,
             });
         }
         self.checkpoint.saved = Some(SavedStates {
@@ -204,9 +204,7 @@ impl Simulation {
             .instances
             .iter_mut()
             .zip(&saved.instances)
-            .try_for_each(|(instance, state)| {
-                fmi2_only(instance)?.restore_serialized_state(&state.state)
-            });
+            .try_for_each(|(instance, state)| instance.restore_serialized_state(&state.state));
         if result.is_err() {
             self.phase = super::Phase::Ended;
         }
@@ -214,17 +212,4 @@ impl Simulation {
         self.k = saved.point;
         Ok(())
     }
-}
-
-/// The FMI 2.0 instance behind `instance` (FMU states are FMI 2.0 only here, which
-/// [`Simulation::check_state_support`] says before a run).
-fn fmi2_only(instance: &mut crate::import::CoSimInstance) -> Result<&mut crate::import::Instance> {
-    let name = instance.name().to_string();
-    instance.as_fmi2().ok_or(Error::Fmi {
-        instance: name,
-        call: "fmi3GetFMUState",
-        status: crate::import::Status::Error,
-        time_ns: None,
-        message: "not called: FMU states of FMI 3.0 FMUs are not supported".to_string(),
-    })
 }
