@@ -73,7 +73,8 @@ pub enum Error {
         fmu: PathBuf,
     },
 
-    /// `modelDescription.xml` is not well-formed or not a valid FMI 2.0 description.
+    /// `modelDescription.xml` is not well-formed or not a valid FMI 2.0 or 3.0
+    /// description.
     #[error("{}: modelDescription.xml: {message}", fmu.display())]
     ModelDescription {
         /// The `.fmu` file.
@@ -114,7 +115,8 @@ pub enum Error {
         source: libloading::Error,
     },
 
-    /// The shared library does not export one of the FMI 2.0 functions.
+    /// The shared library does not export one of the FMI 2.0 (or FMI 3.0 common and
+    /// Co-Simulation) functions.
     #[error("{}: `{member}` does not export `{symbol}`", fmu.display())]
     MissingSymbol {
         /// The `.fmu` file.
@@ -125,9 +127,12 @@ pub enum Error {
         symbol: &'static str,
     },
 
-    /// `fmi2Instantiate` returned NULL (a GUID mismatch, for instance).
-    #[error("{instance}: fmi2Instantiate failed ({message})")]
+    /// `fmi2Instantiate` or `fmi3InstantiateCoSimulation` returned NULL (a GUID or
+    /// token mismatch, for instance).
+    #[error("{instance}: {call} failed ({message})")]
     Instantiate {
+        /// The function, `fmi2Instantiate` or `fmi3Instantiate...`.
+        call: &'static str,
         /// The instance name.
         instance: String,
         /// The FMU's last log message, or a hint.
@@ -135,7 +140,7 @@ pub enum Error {
     },
 
     /// An FMI call returned `fmi2Discard`, `fmi2Error`, `fmi2Fatal` or `fmi2Pending`.
-    #[error("{instance}: {call} returned {status}{}: {message}", at_time(*time_ns))]
+    #[error("{instance}: {call} returned {}{}: {message}", status.named_for(call), at_time(*time_ns))]
     Fmi {
         /// The instance name.
         instance: String,

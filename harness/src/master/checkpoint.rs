@@ -31,12 +31,21 @@ impl Simulation {
     pub fn check_state_support(&self, what: &str) -> Result<()> {
         for slave in &self.slaves {
             let md = slave.fmu.model_description();
+            let fmi3 = md.is_fmi3();
             let (get_set, serialize) = md.co_simulation.as_ref().map_or((false, false), |cs| {
                 (cs.can_get_and_set_fmu_state, cs.can_serialize_fmu_state)
             });
             let missing: Vec<&str> = [
-                (!get_set).then_some("canGetAndSetFMUstate"),
-                (!serialize).then_some("canSerializeFMUstate"),
+                (!get_set).then_some(if fmi3 {
+                    "canGetAndSetFMUState"
+                } else {
+                    "canGetAndSetFMUstate"
+                }),
+                (!serialize).then_some(if fmi3 {
+                    "canSerializeFMUState"
+                } else {
+                    "canSerializeFMUstate"
+                }),
             ]
             .into_iter()
             .flatten()
