@@ -317,11 +317,11 @@ impl BenchReport {
         let rows = [
             ("direct: pendulum-model in-process, no FMI", self.direct),
             ("FMI: through the FMUs, no logging", self.fmi),
-            ("FMI 3.0: the FMI 3.0 builds, no logging", self.fmi3),
             (
                 "  of which the 501 points (exchange + step)",
                 self.fmi_stepping,
             ),
+            ("FMI 3.0: the FMI 3.0 builds, no logging", self.fmi3),
             ("FMI + MCAP (in memory), JSON", self.fmi_mcap),
             ("FMI + MCAP (in memory), protobuf", self.fmi_protobuf),
             ("MCAP observer alone, JSON", self.observer_json),

@@ -12,7 +12,7 @@
 use std::fmt;
 
 use harness::Result;
-use harness::import::{Causality, Value, VarType};
+use harness::import::{Causality, Value, ValueKind};
 use harness::observer::{Observer, Point, RunEnd, RunSetup};
 use harness::summary::number;
 use harness::time::format_seconds;
@@ -102,7 +102,8 @@ fn find_column(setup: &RunSetup, name: &str) -> Option<Column> {
     let mut fallback = None;
     for (i, instance) in setup.instances.iter().enumerate() {
         for (position, v) in instance.recorded_variables().enumerate() {
-            if v.name != name || v.var_type != VarType::Real {
+            // A double of either standard: FMI 2.0 Real or FMI 3.0 Float64, a scalar.
+            if v.name != name || v.var_type.kind() != ValueKind::Float64 || v.is_array() {
                 continue;
             }
             let column = Column {
