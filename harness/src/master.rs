@@ -860,31 +860,13 @@ impl Simulation {
             .zip(&mut self.instances)
             .zip(&mut self.values)
         {
-            let r = &mut slave.reads;
-            instance.get_real(&r.reals.vrs, &mut r.reals.buffer)?;
-            for (&slot, &v) in r.reals.slots.iter().zip(&r.reals.buffer) {
-                if !v.is_finite() {
-                    return Err(Error::NonFinite {
-                        instance: instance.name().to_string(),
-                        variable: slave.names[slot].clone(),
-                        value: v,
-                        time_ns,
-                    });
-                }
-                record[slot] = Value::Real(v);
+            // One match per instance, not per call: the batches are read by code
+            // made for that standard's instance.
+            match instance {
+                CoSimInstance::Fmi2(i) => read_batches(i, slave, record, time_ns)?,
+                CoSimInstance::Fmi3(i) => read_batches(i, slave, record, time_ns)?,
             }
-            instance.get_integer(&r.integers.vrs, &mut r.integers.buffer)?;
-            for (&slot, &v) in r.integers.slots.iter().zip(&r.integers.buffer) {
-                record[slot] = Value::Integer(v);
-            }
-            instance.get_boolean(&r.booleans.vrs, &mut r.booleans.buffer)?;
-            for (&slot, &v) in r.booleans.slots.iter().zip(&r.booleans.buffer) {
-                record[slot] = Value::Boolean(v);
-            }
-            instance.get_string(&r.strings.vrs, &mut r.strings.buffer)?;
-            for (&slot, v) in r.strings.slots.iter().zip(&r.strings.buffer) {
-                record[slot] = Value::String(v.clone());
-            }
+            let r = &slave.reads;
             for &(vr, kind, slot) in &r.others {
                 instance.get_value(vr, kind, &mut record[slot])?;
                 check_finite(instance, &slave.names, slot, &record[slot], time_ns)?;
@@ -1140,8 +1122,8 @@ fn batched_exchange(
     }
     instances[to].set_real(&g.to_vrs, &g.buffer)?;
     for (e, &v) in g.connections.iter().zip(&g.buffer) {
-        values[from][e.from_slot] = Value::Real(v);
-        values[to][e.to_slot] = Value::Real(v);
+        put_real(&mut values[from][e.from_slot], v);
+        put_real(&mut values[to][e.to_slot], v);
     }
     Ok(true)
 }
@@ -1181,6 +1163,106 @@ fn ended_by_fmu(
         message,
         signal,
         point_pending: true,
+    }
+}
+
+/// Reads the batched outputs of one instance (scalar Float64/Real, Int32/Integer,
+/// Boolean, String) into its record, refusing a value that is not finite.
+#[inline]
+fn read_batches<I: ScalarBatches>(
+    instance: &mut I,
+    slave: &mut Slave,
+    record: &mut [Value],
+    time_ns: u64,
+) -> Result<()> {
+    let r = &mut slave.reads;
+    instance.reals(&r.reals.vrs, &mut r.reals.buffer)?;
+    for (&slot, &v) in r.reals.slots.iter().zip(&r.reals.buffer) {
+        if !v.is_finite() {
+            return Err(Error::NonFinite {
+                instance: slave.name.clone(),
+                variable: slave.names[slot].clone(),
+                value: v,
+                time_ns,
+            });
+        }
+        put_real(&mut record[slot], v);
+    }
+    instance.integers(&r.integers.vrs, &mut r.integers.buffer)?;
+    for (&slot, &v) in r.integers.slots.iter().zip(&r.integers.buffer) {
+        match &mut record[slot] {
+            Value::Integer(x) => *x = v,
+            other => *other = Value::Integer(v),
+        }
+    }
+    instance.booleans(&r.booleans.vrs, &mut r.booleans.buffer)?;
+    for (&slot, &v) in r.booleans.slots.iter().zip(&r.booleans.buffer) {
+        match &mut record[slot] {
+            Value::Boolean(x) => *x = v,
+            other => *other = Value::Boolean(v),
+        }
+    }
+    instance.strings(&r.strings.vrs, &mut r.strings.buffer)?;
+    for (&slot, v) in r.strings.slots.iter().zip(&r.strings.buffer) {
+        record[slot] = Value::String(v.clone());
+    }
+    Ok(())
+}
+
+/// Stores a Real in a record slot, in place when it holds one already (always, but
+/// for the first point): assigning a new `Value` would run its drop glue, which
+/// since arrays and binaries is a call, at every value of every point.
+#[inline]
+fn put_real(slot: &mut Value, v: f64) {
+    match slot {
+        Value::Real(x) => *x = v,
+        other => *other = Value::Real(v),
+    }
+}
+
+/// The getters of the four batched kinds, for [`read_batches`], by standard.
+trait ScalarBatches {
+    fn reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<()>;
+    fn integers(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<()>;
+    fn booleans(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<()>;
+    fn strings(&mut self, vrs: &[u32], out: &mut [String]) -> Result<()>;
+}
+
+impl ScalarBatches for crate::import::Instance {
+    #[inline]
+    fn reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<()> {
+        self.get_real(vrs, out)
+    }
+    #[inline]
+    fn integers(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<()> {
+        self.get_integer(vrs, out)
+    }
+    #[inline]
+    fn booleans(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<()> {
+        self.get_boolean(vrs, out)
+    }
+    #[inline]
+    fn strings(&mut self, vrs: &[u32], out: &mut [String]) -> Result<()> {
+        self.get_string(vrs, out)
+    }
+}
+
+impl ScalarBatches for crate::import::Instance3 {
+    #[inline]
+    fn reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<()> {
+        self.get_float64(vrs, out)
+    }
+    #[inline]
+    fn integers(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<()> {
+        self.get_int32(vrs, out)
+    }
+    #[inline]
+    fn booleans(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<()> {
+        self.get_boolean(vrs, out)
+    }
+    #[inline]
+    fn strings(&mut self, vrs: &[u32], out: &mut [String]) -> Result<()> {
+        self.get_string(vrs, out)
     }
 }
 

@@ -189,9 +189,25 @@ fn protobuf_key(number: u32, v: &ScalarVariable) -> Vec<u8> {
 /// Appends one value after its pre-rendered [`protobuf_key`], in protobuf's wire
 /// format (what `prost::encoding` writes for a `double`, `int32`, `bool` or
 /// `string` field).
+#[inline]
 fn push_protobuf_value(buf: &mut Vec<u8>, key: &[u8], value: &Value) {
     use prost::encoding::{encode_varint, encoded_len_varint};
     match value {
+        // The FMI 2.0 types first, written inline: this is on the path of every
+        // logged value.
+        Value::Real(v) => {
+            buf.extend_from_slice(key);
+            buf.extend_from_slice(&v.to_le_bytes());
+        }
+        // int32 is sign-extended to 64 bits on the wire.
+        Value::Integer(v) => {
+            buf.extend_from_slice(key);
+            encode_varint(i64::from(*v) as u64, buf);
+        }
+        Value::Boolean(v) => {
+            buf.extend_from_slice(key);
+            buf.push(u8::from(*v));
+        }
         Value::Array(items) => {
             if matches!(items.first(), Some(Value::String(_) | Value::Binary(_))) {
                 for item in items {
