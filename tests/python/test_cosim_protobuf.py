@@ -113,3 +113,59 @@ def test_the_schema_is_a_file_descriptor_set_named_after_the_model(tmp_path):
     by_name = {f.name: f for f in message.field}
     assert by_name["theta"].type == descriptor_pb2.FieldDescriptorProto.TYPE_DOUBLE
     assert by_name["theta"].json_name == "theta"
+
+
+def test_every_fmi3_type_decodes_to_the_json_values(tmp_path):
+    """FMI 3.0 Feedthrough at the edges of every type: the protobuf fields (float,
+    double, int32, uint32, int64, uint64, bool, string, bytes) decode to the values
+    of the JSON messages, 64-bit integers exactly and Binary as the same bytes."""
+    import base64
+
+    import numpy as np
+
+    fmu = REFERENCE_FMUS.parent / "fmi3" / "Feedthrough.fmu"
+    require_file(fmu)
+    scenario = tmp_path / "ft3.toml"
+    scenario.write_text(
+        "step = 0.1\nstop_time = 1\n"
+        f"[fmus.ft]\npath = {json.dumps(str(fmu))}\n"
+        "start = { Float32_continuous_input = 0.1, Int8_input = -128, UInt16_input = 65535, "
+        'Int64_input = -9223372036854775807, UInt64_input = "18446744073709551615", '
+        'Boolean_input = true, String_input = "a, \\"b\\"", Binary_input = "00ff10", Enumeration_input = 2 }\n'
+    )
+    as_json = json_messages(run([str(scenario)], tmp_path / "ft3.json.mcap"))
+    as_protobuf = protobuf_messages(run([str(scenario), "--encoding", "protobuf"], tmp_path / "ft3.pb.mcap"))
+    assert len(as_json) == len(as_protobuf) >= 11
+    with (tmp_path / "ft3.pb.mcap").open("rb") as f:
+        summary = make_reader(f).get_summary()
+    (schema,) = [s for s in summary.schemas.values() if s.name == "fmi.Feedthrough"]
+    (message,) = descriptor_pb2.FileDescriptorSet.FromString(schema.data).file[0].message_type
+    types = {f.json_name: f.type for f in message.field}
+    T = descriptor_pb2.FieldDescriptorProto
+    assert types["Float32_continuous_output"] == T.TYPE_FLOAT
+    assert types["Int8_output"] == T.TYPE_INT32
+    assert types["UInt16_output"] == T.TYPE_UINT32
+    assert types["Int64_output"] == T.TYPE_INT64
+    assert types["UInt64_output"] == T.TYPE_UINT64
+    assert types["Binary_output"] == T.TYPE_BYTES
+    assert types["Enumeration_output"] == T.TYPE_INT64
+    for (jt, jtime, jseq, j), (pt, ptime, pseq, p) in zip(as_json, as_protobuf):
+        assert (jt, jtime, jseq) == (pt, ptime, pseq)
+        if jt == "/log":
+            assert j == p
+            continue
+        assert set(j) == set(p)
+        for name, value in j.items():
+            kind = types[name]
+            got = p[name]
+            if kind in (T.TYPE_INT64, T.TYPE_UINT64):
+                got = int(got)  # protobuf's JSON form writes 64-bit integers as text
+            elif kind == T.TYPE_BYTES:
+                got = base64.b64decode(got).hex()
+            elif kind == T.TYPE_FLOAT:
+                got, value = np.float32(got), np.float32(value)
+            assert got == value, f"{name} at {jtime}: protobuf {p[name]!r}, JSON {value!r}"
+    last = as_json[-1][3] if as_json[-1][0] != "/log" else as_json[-2][3]
+    assert last["UInt64_output"] == 18446744073709551615
+    assert last["Int64_output"] == -9223372036854775807
+    assert last["Binary_output"] == "00ff10"
