@@ -1012,4 +1012,79 @@ mod tests {
         assert_eq!(checked.connections[0].from.instance, 2);
         assert_eq!(checked.connections[1].from.instance, 1);
     }
+
+    const ARRAYS: &str = r#"<fmiModelDescription fmiVersion="3.0" modelName="A" instantiationToken="t">
+  <CoSimulation modelIdentifier="A"/>
+  <ModelVariables>
+    <UInt64 name="n" valueReference="1" causality="structuralParameter" variability="fixed" start="3"/>
+    <Float64 name="u" valueReference="2" causality="input" start="0 0 0"><Dimension valueReference="1"/></Float64>
+    <UInt64 name="big" valueReference="3" causality="input" start="0"/>
+    <Binary name="b" valueReference="4" causality="input"><Start value="00"/></Binary>
+  </ModelVariables>
+  <ModelStructure/>
+</fmiModelDescription>"#;
+
+    fn check_arrays(start: &str, set: &[&str]) -> Result<CheckedScenario> {
+        let text = format!(
+            "step = 0.1\nstop_time = 1\n[fmus.a]\npath = \"a.fmu\"\nstart = {{ {start} }}\n"
+        );
+        let mut s = Scenario::from_toml_str(&text, Path::new("."), Path::new("t.toml")).unwrap();
+        for o in set {
+            s.overrides.push(Override::parse(o).unwrap());
+        }
+        let md = ModelDescription::parse(Path::new("a.fmu"), ARRAYS).unwrap();
+        s.check(&[&md])
+    }
+
+    #[test]
+    fn fmi3_start_values_take_arrays_64_bit_integers_and_hex() {
+        let checked = check_arrays(
+            "u = [1.0, 2, -3.5], big = \"18446744073709551615\", b = \"C0FFEE\", n = 3",
+            &[],
+        )
+        .unwrap();
+        let starts: BTreeMap<usize, Value> =
+            checked.instances[0].start_values.iter().cloned().collect();
+        assert_eq!(
+            starts[&1],
+            Value::Array(vec![Value::Real(1.0), Value::Real(2.0), Value::Real(-3.5)])
+        );
+        assert_eq!(starts[&2], Value::UInt64(u64::MAX));
+        assert_eq!(starts[&3], Value::Binary(vec![0xc0, 0xff, 0xee]));
+        assert_eq!(starts[&0], Value::UInt64(3));
+        // --set: an array's elements separated by spaces.
+        let checked = check_arrays("", &["a.u=4 5 6", "a.big=7"]).unwrap();
+        let starts: BTreeMap<usize, Value> =
+            checked.instances[0].start_values.iter().cloned().collect();
+        assert_eq!(
+            starts[&1],
+            Value::Array(vec![Value::Real(4.0), Value::Real(5.0), Value::Real(6.0)])
+        );
+        // The resolved scenario writes them back in a form that reads again.
+        assert_eq!(
+            value_to_toml(&Value::UInt64(u64::MAX)),
+            toml::Value::String("18446744073709551615".into())
+        );
+        assert_eq!(
+            value_to_toml(&starts[&1]),
+            toml::Value::Array(vec![4.0.into(), 5.0.into(), 6.0.into()])
+        );
+
+        let err = check_arrays("u = 1.0", &[]).unwrap_err().to_string();
+        assert!(
+            err.contains("`a.u` is an array of Float64, and the float 1 is not a TOML array"),
+            "{err}"
+        );
+        let err = check_arrays("u = [1.0, \"x\"]", &[])
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("type mismatch: `a.u`"), "{err}");
+        let err = check_arrays("big = -1", &[]).unwrap_err().to_string();
+        assert!(
+            err.contains("an unsigned 64-bit integer (0 to 18446744073709551615), and -1 is out of that range"),
+            "{err}"
+        );
+        let err = check_arrays("b = \"abc\"", &[]).unwrap_err().to_string();
+        assert!(err.contains("`a.b` is a Binary"), "{err}");
+    }
 }
