@@ -536,3 +536,71 @@ fn fmi3_fmus_without_co_simulation_or_with_clocks_are_refused_with_the_reason() 
         .to_string();
     assert!(e.contains("fmi3InstantiateCoSimulation failed"), "{e}");
 }
+
+/// FMI 3.0 into FMI 2.0 for every type the two share (Float64/Real, Int32/Integer,
+/// Boolean, String), and FMI 2.0 back into FMI 3.0: a C `bool` becomes an
+/// `fmi2Boolean` int and back without changing.
+#[test]
+fn fmi3_and_fmi2_feedthroughs_exchange_every_shared_type_both_ways() {
+    let text = format!(
+        r#"step = 0.1
+stop_time = 1
+[fmus.a3]
+path = {:?}
+start = {{ Float64_continuous_input = -0.125, Int32_input = 2147483647, Boolean_input = true, String_input = "from 3" }}
+[fmus.b2]
+path = {:?}
+[fmus.c3]
+path = {:?}
+[[connections]]
+from = "a3.Float64_continuous_output"
+to = "b2.Float64_continuous_input"
+[[connections]]
+from = "a3.Int32_output"
+to = "b2.Int32_input"
+[[connections]]
+from = "a3.Boolean_output"
+to = "b2.Boolean_input"
+[[connections]]
+from = "a3.String_output"
+to = "b2.String_input"
+[[connections]]
+from = "b2.Float64_continuous_output"
+to = "c3.Float64_continuous_input"
+[[connections]]
+from = "b2.Int32_output"
+to = "c3.Int32_input"
+[[connections]]
+from = "b2.Boolean_output"
+to = "c3.Boolean_input"
+[[connections]]
+from = "b2.String_output"
+to = "c3.String_input"
+"#,
+        fmu3("Feedthrough"),
+        fmu2("Feedthrough"),
+        fmu3("Feedthrough")
+    );
+    let scenario = Scenario::from_toml_str(&text, Path::new("."), Path::new("mix.toml")).unwrap();
+    let (recorder, reason) = run(&scenario);
+    assert_eq!(reason, EndReason::Completed);
+    for (name, expected) in [
+        ("Float64_continuous", Value::Real(-0.125)),
+        ("Int32", Value::Integer(i32::MAX)),
+        ("Boolean", Value::Boolean(true)),
+        ("String", Value::String("from 3".to_string())),
+    ] {
+        for column in [
+            format!("b2.{name}_input"),
+            format!("b2.{name}_output"),
+            format!("c3.{name}_input"),
+            format!("c3.{name}_output"),
+        ] {
+            let values = recorder.column(&column).unwrap();
+            assert!(
+                values.iter().all(|v| **v == expected),
+                "{column}: {values:?}, expected {expected:?} throughout"
+            );
+        }
+    }
+}
