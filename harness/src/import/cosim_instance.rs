@@ -350,6 +350,12 @@ impl CoSimInstance {
                 };
             }
         };
+        // A scalar string or binary is read straight into its value's buffer.
+        match value {
+            Value::String(s) => return i.get_string(&[vr], std::slice::from_mut(s)),
+            Value::Binary(b) => return i.get_binary(&[vr], std::slice::from_mut(b)),
+            _ => {}
+        }
         match kind {
             ValueKind::Float64 => get_numeric!(i, vr, value, get_float64, Real, f64),
             ValueKind::Float32 => get_numeric!(i, vr, value, get_float32, Float32, f32),
@@ -411,6 +417,11 @@ impl CoSimInstance {
                 };
             }
         };
+        match value {
+            Value::String(v) => return i.set_string(&[vr], std::slice::from_ref(v)),
+            Value::Binary(b) => return i.set_binary(&[vr], std::slice::from_ref(b)),
+            _ => {}
+        }
         match kind {
             ValueKind::Float64 => set_numeric!(i, vr, value, set_float64, Real, f64),
             ValueKind::Float32 => set_numeric!(i, vr, value, set_float32, Float32, f32),
