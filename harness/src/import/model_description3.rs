@@ -245,8 +245,8 @@ impl Parser<'_> {
                 ))
             })
         };
-        // `derivative` and `<Dimension valueReference>` were kept as value
-        // references (stored +1 in `derivative`, see `variable3`).
+        // `derivative` and `<Dimension valueReference>` hold value references until
+        // here (see `variable3`); they become indices.
         let mut resolved = Vec::with_capacity(variables.len());
         for variable in variables {
             let derivative = variable
