@@ -604,3 +604,25 @@ to = "c3.String_input"
         }
     }
 }
+
+/// An FMI 3.0 `<Alias>` names its variable in a scenario: BouncingBall's `h_ft`
+/// (h shown in feet; the value is h) feeds Feedthrough, which passes on h.
+#[test]
+fn an_fmi3_alias_names_its_variable_in_a_connection() {
+    let text = format!(
+        "step = 0.01\nstop_time = 1\n[fmus.ball]\npath = {:?}\n[fmus.ft]\npath = {:?}\n\
+         [[connections]]\nfrom = \"ball.h_ft\"\nto = \"ft.Float64_continuous_input\"\n",
+        fmu3("BouncingBall"),
+        fmu3("Feedthrough")
+    );
+    let scenario = Scenario::from_toml_str(&text, Path::new("."), Path::new("a.toml")).unwrap();
+    let (recorder, reason) = run(&scenario);
+    assert_eq!(reason, EndReason::Completed);
+    assert!(
+        recorder.column("ball.h_ft").is_none(),
+        "recorded once, as h"
+    );
+    let h = recorder.reals("ball.h").unwrap();
+    assert_eq!(recorder.reals("ft.Float64_continuous_output").unwrap(), h);
+    assert!(h.iter().any(|&x| x < 0.5), "the ball fell");
+}

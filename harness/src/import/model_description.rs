@@ -225,6 +225,10 @@ pub struct ModelDescription {
     pub initial_unknowns: Vec<Unknown>,
     /// FMI 3.0 `<EventIndicator>`s.
     pub event_indicators: Vec<Unknown>,
+    /// FMI 3.0 `<Alias>` names, each with the index of its variable. A scenario may
+    /// name a variable by an alias ([`variable`](Self::variable)); it is recorded
+    /// once, under its own name.
+    pub aliases: Vec<(String, usize)>,
 }
 
 impl ModelDescription {
@@ -292,12 +296,17 @@ impl ModelDescription {
             .collect()
     }
 
-    /// Looks a variable up by name, returning its index and itself.
+    /// Looks a variable up by name (or FMI 3.0 alias), returning its index and
+    /// itself.
     pub fn variable(&self, name: &str) -> Option<(usize, &ScalarVariable)> {
         self.variables
             .iter()
             .enumerate()
             .find(|(_, v)| v.name == name)
+            .or_else(|| {
+                let &(_, index) = self.aliases.iter().find(|(alias, _)| alias == name)?;
+                Some((index, &self.variables[index]))
+            })
     }
 
     /// Whether output `output` depends directly on input `input` (both indices into
@@ -451,6 +460,7 @@ impl<'a> Parser<'a> {
                 derivatives: Vec::new(),
                 initial_unknowns: Vec::new(),
                 event_indicators: Vec::new(),
+                aliases: Vec::new(),
             },
             seen_root: false,
             seen_model_variables: false,

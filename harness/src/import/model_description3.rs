@@ -27,6 +27,8 @@ pub(super) struct Pending3 {
     dimensions: Vec<(Option<u64>, Option<u32>, usize)>,
     /// The `value` of each `<Start>` child.
     starts: Vec<String>,
+    /// The `name` of each `<Alias>` child.
+    aliases: Vec<String>,
 }
 
 /// Which list of `<ModelStructure>` an entry belongs to.
@@ -131,16 +133,22 @@ impl Parser<'_> {
                     var_type,
                     dimensions: Vec::new(),
                     starts: Vec::new(),
+                    aliases: Vec::new(),
                 });
             }
-            (_, "Dimension" | "Start")
+            (_, "Dimension" | "Start" | "Alias")
                 if self.pending3.is_some() && self.stack.len() >= 2 && {
                     let n = self.stack.len();
                     self.stack[n - 2] == "ModelVariables"
                 } =>
             {
                 let line = attrs.line;
-                if element == "Dimension" {
+                if element == "Alias" {
+                    let name = attrs.required("name")?.to_string();
+                    if let Some(p) = self.pending3.as_mut() {
+                        p.aliases.push(name);
+                    }
+                } else if element == "Dimension" {
                     let size = attrs
                         .get("start")
                         .map(|t| {
@@ -203,6 +211,10 @@ impl Parser<'_> {
             && let Some(pending) = self.pending3.take()
         {
             debug_assert_eq!(pending.var_type.as_str(), element);
+            let index = self.md.variables.len();
+            for alias in &pending.aliases {
+                self.md.aliases.push((alias.clone(), index));
+            }
             let variable = variable3(pending)?;
             self.md.variables.push(variable);
         }
@@ -235,6 +247,14 @@ impl Parser<'_> {
                 && let Some(declared) = &variable.declared_type
             {
                 variable.unit = self.simple_type_units.get(declared).cloned();
+            }
+        }
+        for (alias, index) in &self.md.aliases {
+            if !names.insert(alias.as_str()) {
+                return Err(Failure::Invalid(format!(
+                    "the alias `{alias}` of `{}` is a name used already",
+                    self.md.variables[*index].name
+                )));
             }
         }
         let variables = &self.md.variables;
@@ -333,6 +353,7 @@ fn variable3(pending: Pending3) -> Parsed<ScalarVariable> {
         var_type: t3,
         dimensions,
         starts,
+        aliases: _,
     } = pending;
     let name = attrs.required("name")?.to_string();
     let value_reference = attrs.required_u32("valueReference")?;
@@ -482,7 +503,7 @@ mod tests {
     <UInt64 name="big" valueReference="4" causality="input" start="18446744073709551615"/>
     <Binary name="b" valueReference="5" causality="input"><Start value="00ff"/></Binary>
     <String name="s" valueReference="6" causality="parameter" variability="fixed"><Start value="hi"/></String>
-    <Float64 name="x" valueReference="7" causality="output" start="1" initial="exact"/>
+    <Float64 name="x" valueReference="7" causality="output" start="1" initial="exact"><Alias name="x_alias"/></Float64>
     <Float64 name="der(x)" valueReference="8" derivative="7"/>
   </ModelVariables>
   <ModelStructure>
@@ -539,6 +560,8 @@ mod tests {
             Some(Value::String("hi".into()))
         );
         let (x, _) = md.variable("x").unwrap();
+        assert_eq!(md.variable("x_alias").map(|(i, _)| i), Some(x));
+        assert_eq!(md.aliases, [("x_alias".to_string(), x)]);
         let (dx, der) = md.variable("der(x)").unwrap();
         assert_eq!(der.derivative, Some(x));
         assert_eq!(md.outputs.len(), 2);
@@ -603,6 +626,11 @@ mod tests {
                 r#"<UInt64 name="big" valueReference="4" causality="input""#,
                 r#"<UInt64 name="big" valueReference="4" causality="input" variability="continuous""#,
                 "cannot be continuous",
+            ),
+            (
+                r#"<Alias name="x_alias"/>"#,
+                r#"<Alias name="u"/>"#,
+                "the alias `u` of `x` is a name used already",
             ),
             (
                 r#"causality="structuralParameter""#,
