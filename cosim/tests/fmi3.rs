@@ -54,6 +54,20 @@ fn info_shows_an_fmi3_fmu_with_its_token_interfaces_and_types() {
     );
     assert_eq!(row("Float32_continuous_output")[1], "Float32");
     assert_eq!(row("Enumeration_output")[1], "Enumeration");
+
+    let o = cosim_without_fmus(&["info", arg(&fmi3("BouncingBall"))]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(text.contains("\nAliases\n"), "{text}");
+    assert!(
+        text.lines()
+            .any(|l| l.split_whitespace().collect::<Vec<_>>() == ["h_ft", "h"]),
+        "{text}"
+    );
+    assert!(
+        text.contains("Float64Type") || text.contains("Float64"),
+        "{text}"
+    );
 }
 
 fn scenario_file(dir: &std::path::Path) -> PathBuf {

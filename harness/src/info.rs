@@ -233,6 +233,13 @@ pub fn describe(md: &ModelDescription, platforms: &[String]) -> String {
         line(&mut out, &cells);
     }
 
+    if !md.aliases.is_empty() {
+        let _ = writeln!(out, "\nAliases\n");
+        for (alias, index) in &md.aliases {
+            row(&mut out, alias, &md.variables[*index].name);
+        }
+    }
+
     if !md.outputs.is_empty() {
         let _ = writeln!(out, "\nOutput Dependencies\n");
         for u in &md.outputs {
