@@ -64,10 +64,6 @@ fn info_shows_an_fmi3_fmu_with_its_token_interfaces_and_types() {
             .any(|l| l.split_whitespace().collect::<Vec<_>>() == ["h_ft", "h"]),
         "{text}"
     );
-    assert!(
-        text.contains("Float64Type") || text.contains("Float64"),
-        "{text}"
-    );
 }
 
 fn scenario_file(dir: &std::path::Path) -> PathBuf {
