@@ -1,0 +1,152 @@
+//! One closed-loop exchange of the plant through each standard's C API, in one run:
+//! set `u`, one 20 ms step, read the four states, as a master does at every
+//! communication point. The FMI 3.0 build should cost what the FMI 2.0 build costs.
+//!
+//! Run: `cargo bench -p plant-fmu3 --bench standards`
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use std::ffi::c_void;
+use std::hint::black_box;
+
+const STEP: f64 = 0.02;
+const OUTPUTS: [u32; 4] = [1, 2, 3, 4];
+
+fn fmi2(c: &mut Criterion) {
+    use fmu_export::ffi::{FMI2_OK, fmi2CallbackFunctions};
+    let guid = std::ffi::CString::new(fmu_export::model_guid::<plant_fmu::InvertedPendulum>())
+        .expect("a GUID has no NUL");
+    // A logger is required by FMI 2.0; this one is never called (no call fails). It
+    // takes the fixed arguments only, which on x86-64 and AArch64 is a valid callee of
+    // a variadic call.
+    unsafe extern "C" fn ignore(
+        _: *mut c_void,
+        _: *const std::ffi::c_char,
+        _: i32,
+        _: *const std::ffi::c_char,
+        _: *const std::ffi::c_char,
+    ) {
+    }
+    type Fixed = unsafe extern "C" fn(
+        *mut c_void,
+        *const std::ffi::c_char,
+        i32,
+        *const std::ffi::c_char,
+        *const std::ffi::c_char,
+    );
+    // SAFETY: as said above.
+    let logger = unsafe {
+        std::mem::transmute::<Fixed, fmu_export::ffi::fmi2CallbackLogger>(ignore as Fixed)
+    };
+    let callbacks = fmi2CallbackFunctions {
+        logger: Some(logger),
+        allocate_memory: None,
+        free_memory: None,
+        step_finished: None,
+        component_environment: std::ptr::null_mut::<c_void>(),
+    };
+    // SAFETY: valid strings and callbacks; the component is used as the standard says
+    // and freed at the end.
+    unsafe {
+        let component = plant_fmu::fmi2Instantiate(
+            c"bench".as_ptr(),
+            1,
+            guid.as_ptr(),
+            std::ptr::null(),
+            &callbacks,
+            0,
+            0,
+        );
+        assert!(!component.is_null());
+        assert_eq!(
+            plant_fmu::fmi2SetupExperiment(component, 0, 0.0, 0.0, 0, 0.0),
+            FMI2_OK
+        );
+        assert_eq!(plant_fmu::fmi2EnterInitializationMode(component), FMI2_OK);
+        assert_eq!(plant_fmu::fmi2ExitInitializationMode(component), FMI2_OK);
+        let mut k: u64 = 0;
+        let mut x = [0.0; 4];
+        c.bench_function("plant exchange + 20 ms step, FMI 2.0", |b| {
+            b.iter(|| {
+                let t = k as f64 * STEP;
+                k += 1;
+                let u = [black_box(0.0)];
+                assert_eq!(
+                    plant_fmu::fmi2SetReal(component, [0u32].as_ptr(), 1, u.as_ptr()),
+                    FMI2_OK
+                );
+                assert_eq!(plant_fmu::fmi2DoStep(component, t, STEP, 1), FMI2_OK);
+                assert_eq!(
+                    plant_fmu::fmi2GetReal(component, OUTPUTS.as_ptr(), 4, x.as_mut_ptr()),
+                    FMI2_OK
+                );
+                black_box(x)
+            })
+        });
+        plant_fmu::fmi2FreeInstance(component);
+    }
+}
+
+fn fmi3(c: &mut Criterion) {
+    use fmu_export::fmi3::ffi::FMI3_OK;
+    let token = std::ffi::CString::new(fmu_export::model_guid::<plant_fmu3::InvertedPendulum>())
+        .expect("a token has no NUL");
+    // SAFETY: valid strings; the instance is used as the standard says and freed.
+    unsafe {
+        let instance = plant_fmu3::fmi3InstantiateCoSimulation(
+            c"bench".as_ptr(),
+            token.as_ptr(),
+            std::ptr::null(),
+            false,
+            false,
+            false,
+            false,
+            std::ptr::null(),
+            0,
+            std::ptr::null_mut(),
+            None,
+            None,
+        );
+        assert!(!instance.is_null());
+        assert_eq!(
+            plant_fmu3::fmi3EnterInitializationMode(instance, false, 0.0, 0.0, false, 0.0),
+            FMI3_OK
+        );
+        assert_eq!(plant_fmu3::fmi3ExitInitializationMode(instance), FMI3_OK);
+        let mut k: u64 = 0;
+        let mut x = [0.0; 4];
+        let (mut event, mut terminate, mut early, mut last) = (false, false, false, 0.0);
+        c.bench_function("plant exchange + 20 ms step, FMI 3.0", |b| {
+            b.iter(|| {
+                let t = k as f64 * STEP;
+                k += 1;
+                let u = [black_box(0.0)];
+                assert_eq!(
+                    plant_fmu3::fmi3SetFloat64(instance, [0u32].as_ptr(), 1, u.as_ptr(), 1),
+                    FMI3_OK
+                );
+                assert_eq!(
+                    plant_fmu3::fmi3DoStep(
+                        instance,
+                        t,
+                        STEP,
+                        true,
+                        &mut event,
+                        &mut terminate,
+                        &mut early,
+                        &mut last
+                    ),
+                    FMI3_OK
+                );
+                assert_eq!(
+                    plant_fmu3::fmi3GetFloat64(instance, OUTPUTS.as_ptr(), 4, x.as_mut_ptr(), 4),
+                    FMI3_OK
+                );
+                black_box(x)
+            })
+        });
+        plant_fmu3::fmi3FreeInstance(instance);
+    }
+}
+
+criterion_group!(benches, fmi2, fmi3, fmi2, fmi3);
+criterion_main!(benches);
