@@ -192,3 +192,34 @@ def test_model_exchange_through_fmu3model(tmp_path):
     assert dx[0] == 0.0 and dx[1] > 0, "theta0 = 0.1 rad at rest: the pendulum starts to fall"
     fmu.terminate()
     fmu.freeInstance()
+
+
+def test_fmu3slave_closed_loop_matches_cosim_with_the_fmi3_pair(tmp_path):
+    """The default scenario through cosim with the FMI 3.0 pair, against FMPy's FMI 3.0
+    master doing the same exchange: every input and output at every point, bit for bit."""
+    import csv
+
+    from fmu_support import run_cosim
+
+    out = tmp_path / "run.csv"
+    proc = run_cosim(["run", "scenarios/default-fmi3.toml", "--csv", str(out), "--out", str(tmp_path / "run.mcap")])
+    assert proc.returncode == 0, proc.stderr
+    with open(out, newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 501
+    plant = Slave3(require_file(PLANT3), tmp_path / "p", "plant", {"theta0": 1.0})
+    ctrl = Slave3(require_file(CONTROLLER3), tmp_path / "c", "controller", {})
+    try:
+        for k, row in enumerate(rows):
+            ctrl.set(theta=plant.get("theta"), z=plant.get("z"))
+            plant.set(u=ctrl.get("u"))
+            assert float(row["time"]) == pytest.approx(k * STEP, abs=1e-12)
+            for prefix, slave in (("plant", plant), ("controller", ctrl)):
+                for name in slave.names("input", "output"):
+                    assert float(row[f"{prefix}.{name}"]) == slave.get(name), f"{prefix}.{name} at k={k}"
+            if k < len(rows) - 1:
+                plant.step(k)
+                ctrl.step(k)
+    finally:
+        plant.free()
+        ctrl.free()
