@@ -53,7 +53,7 @@ use std::time::{Duration, Instant};
 
 use an_choi::{PendulumSummaryObserver, Result};
 use clap::{Parser, Subcommand};
-use harness::import::{Limits, Status, unpack};
+use harness::import::{Limits, Status};
 use harness::observer::{Encoding, EndReason, LogEntry, Point, RunEnd, RunSetup};
 use harness::scenario::Override;
 use harness::time::format_seconds;
@@ -479,8 +479,7 @@ fn run(args: RunArgs) -> Result<RunOutcome> {
 }
 
 fn info(fmu: PathBuf) -> Result<()> {
-    let unpacked = unpack(&fmu, &Limits::default())?;
-    out!("{}", harness::info::info_text(&unpacked));
+    out!("{}", harness::info::info_of(&fmu, &Limits::default())?);
     Ok(())
 }
 

@@ -106,7 +106,46 @@ fn duplicate_members_are_refused() {
         )],
     );
     let e = open_error(&path);
-    assert!(e.to_string().contains("already extracted"), "{e}");
+    assert!(
+        e.to_string().contains("another member has the same path"),
+        "{e}"
+    );
+    // `cosim info` reads the archive without extracting it, and refuses it alike.
+    let e = harness::info::info_of(&path, &Limits::default()).unwrap_err();
+    assert!(
+        e.to_string().contains("another member has the same path"),
+        "{e}"
+    );
+}
+
+#[test]
+fn info_reads_the_archive_as_unpacking_does() {
+    // The same description and platforms, without extracting anything.
+    for fmu in [plant(), controller()] {
+        let unpacked = unpack(&fmu, &Limits::default()).unwrap();
+        let (md, platforms) = harness::import::inspect(&fmu, &Limits::default()).unwrap();
+        assert_eq!(platforms, unpacked.platforms());
+        assert_eq!(platforms, ["linux64"]);
+        assert_eq!(
+            harness::info::describe(&md, &platforms),
+            harness::info::info_text(&unpacked)
+        );
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let no_description = copy_with(
+        dir.path(),
+        "none.fmu",
+        |name, _| {
+            if name == "modelDescription.xml" {
+                Member::Drop
+            } else {
+                Member::Keep
+            }
+        },
+        vec![],
+    );
+    let e = harness::info::info_of(&no_description, &Limits::default()).unwrap_err();
+    assert!(e.to_string().contains("modelDescription.xml"), "{e}");
 }
 
 /// The bytes of `path` with every occurrence of `from` replaced by `to` (same

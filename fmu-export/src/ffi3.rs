@@ -313,9 +313,15 @@ pub unsafe fn get_float64<M: FmuModel>(
             check_value_count(name, nvr, n_values)?;
             let vrs = in_slice(vr, nvr, name, "valueReferences")?;
             let values = out_slice(values, nvr, name, "values")?;
+            // The table's variables first: `time` is not one of them, so a read of it
+            // fails there, and only then is it looked for (off the fast path).
+            let failure = match instance.get_real(vrs, values) {
+                Ok(success) => return Ok(success),
+                Err(failure) => failure,
+            };
             let time = time_value_reference::<M>();
             if !vrs.contains(&time) {
-                return instance.get_real(vrs, values);
+                return Err(failure);
             }
             for (out, &vr) in values.iter_mut().zip(vrs) {
                 if vr == time {
@@ -351,8 +357,11 @@ unsafe fn get_scalars<M: FmuModel, T>(
             check_value_count(name, nvr, n_values)?;
             let vrs = in_slice(vr, nvr, name, "valueReferences")?;
             let values = out_slice(values, nvr, name, "values")?;
-            refuse_time::<M>(name, vrs, not_time)?;
-            get(instance, vrs, values)
+            // `time` is not in the table, so it fails there; only then say what it is.
+            get(instance, vrs, values).or_else(|failure| {
+                refuse_time::<M>(name, vrs, not_time)?;
+                Err(failure)
+            })
         })
     }
 }
@@ -379,8 +388,12 @@ unsafe fn set_scalars<M: FmuModel, T>(
             check_value_count(name, nvr, n_values)?;
             let vrs = in_slice(vr, nvr, name, "valueReferences")?;
             let values = in_slice(values, nvr, name, "values")?;
-            refuse_time::<M>(name, vrs, why)?;
-            set(instance, vrs, values)
+            // As for the getters: the time check is off the fast path. A failed set
+            // has changed nothing.
+            set(instance, vrs, values).or_else(|failure| {
+                refuse_time::<M>(name, vrs, why)?;
+                Err(failure)
+            })
         })
     }
 }

@@ -21,6 +21,12 @@ pub fn info_text(fmu: &UnpackedFmu) -> String {
     describe(fmu.model_description(), &fmu.platforms())
 }
 
+/// [`info_text`] of the FMU at `path`, read from the archive without extracting it.
+pub fn info_of(path: &std::path::Path, limits: &crate::import::Limits) -> crate::Result<String> {
+    let (md, platforms) = crate::import::inspect(path, limits)?;
+    Ok(describe(&md, &platforms))
+}
+
 /// Formats a model description (and the platforms the archive has binaries for).
 pub fn describe(md: &ModelDescription, platforms: &[String]) -> String {
     let mut out = String::new();

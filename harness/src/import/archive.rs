@@ -92,9 +92,18 @@ fn duplicated_member(fmu: &Path) -> Option<String> {
     None
 }
 
-/// Extracts the archive at `fmu` into the existing directory `dest`, refusing anything
-/// unsafe. Returns the relative paths of the extracted files.
-pub(crate) fn extract(fmu: &Path, dest: &Path, limits: &Limits) -> Result<Vec<PathBuf>> {
+/// An archive whose central directory passed every check: its members, each with its
+/// safe relative path.
+pub(crate) struct CheckedArchive {
+    archive: zip::ZipArchive<io::BufReader<File>>,
+    /// (index, name, relative path, is a directory)
+    members: Vec<(usize, String, PathBuf, bool)>,
+}
+
+/// Opens the archive at `fmu` and checks it without writing anything: a file, not a
+/// directory; within the size and member limits; no duplicate names; every member a
+/// safe relative path, not a link, not encrypted, within its size limits.
+pub(crate) fn open_checked(fmu: &Path, limits: &Limits) -> Result<CheckedArchive> {
     let file = File::open(fmu).map_err(|e| Error::io(fmu, e))?;
     let metadata = file.metadata().map_err(|e| Error::io(fmu, e))?;
     if metadata.is_dir() {
@@ -134,7 +143,8 @@ pub(crate) fn extract(fmu: &Path, dest: &Path, limits: &Limits) -> Result<Vec<Pa
 
     // First pass over the central directory: names, kinds and declared sizes, so that
     // nothing is written for an archive that is refused.
-    let mut plan = Vec::with_capacity(archive.len());
+    let mut members = Vec::with_capacity(archive.len());
+    let mut paths = std::collections::HashSet::with_capacity(archive.len());
     let mut declared_total: u64 = 0;
     for index in 0..archive.len() {
         let entry = archive
@@ -171,9 +181,23 @@ pub(crate) fn extract(fmu: &Path, dest: &Path, limits: &Limits) -> Result<Vec<Pa
                 limit: mib(limits.max_total_bytes),
             });
         }
-        plan.push((index, name, relative, entry.is_dir()));
+        // Two names for one path (`a/./b` and `a/b`): refused before anything is read,
+        // so that no reader of the archive can pick a different one.
+        if !entry.is_dir() && !paths.insert(relative.clone()) {
+            return Err(unsafe_member("another member has the same path"));
+        }
+        members.push((index, name, relative, entry.is_dir()));
     }
+    Ok(CheckedArchive { archive, members })
+}
 
+/// Extracts the archive at `fmu` into the existing directory `dest`, refusing anything
+/// unsafe. Returns the relative paths of the extracted files.
+pub(crate) fn extract(fmu: &Path, dest: &Path, limits: &Limits) -> Result<Vec<PathBuf>> {
+    let CheckedArchive {
+        mut archive,
+        members: plan,
+    } = open_checked(fmu, limits)?;
     let mut written_total: u64 = 0;
     let mut files = Vec::new();
     for (index, name, relative, is_dir) in plan {
@@ -228,6 +252,70 @@ pub(crate) fn extract(fmu: &Path, dest: &Path, limits: &Limits) -> Result<Vec<Pa
         files.push(relative);
     }
     Ok(files)
+}
+
+/// Reads one member of a checked archive into memory, within the member and total
+/// limits (a member that holds more than its header declares is refused too). `None`:
+/// no member of that name.
+pub(crate) fn read_member(
+    fmu: &Path,
+    checked: &mut CheckedArchive,
+    wanted: &str,
+    limits: &Limits,
+) -> Result<Option<Vec<u8>>> {
+    let Some(&(index, ref name, _, false)) = checked
+        .members
+        .iter()
+        .find(|(_, _, relative, is_dir)| !is_dir && relative == Path::new(wanted))
+    else {
+        return Ok(None);
+    };
+    let name = name.clone();
+    let mut member = checked
+        .archive
+        .by_index(index)
+        .map_err(|source| Error::Extract {
+            fmu: fmu.to_owned(),
+            member: name.clone(),
+            source,
+        })?;
+    let budget = limits.max_member_bytes.min(limits.max_total_bytes);
+    let mut bytes = Vec::with_capacity(member.size().min(budget) as usize);
+    let copied =
+        io::copy(&mut (&mut member).take(budget + 1), &mut bytes).map_err(|e| Error::Extract {
+            fmu: fmu.to_owned(),
+            member: name.clone(),
+            source: zip::result::ZipError::Io(e),
+        })?;
+    if copied > budget {
+        return Err(Error::TooLarge {
+            fmu: fmu.to_owned(),
+            what: format!("member `{name}` (more than its declared size)"),
+            limit: mib(budget),
+        });
+    }
+    Ok(Some(bytes))
+}
+
+impl CheckedArchive {
+    /// The platforms the archive has binaries for: the directories under `binaries/`.
+    pub(crate) fn platforms(&self) -> Vec<String> {
+        let mut platforms: Vec<String> = self
+            .members
+            .iter()
+            .filter_map(|(_, _, relative, is_dir)| {
+                let mut parts = relative.components();
+                let first = parts.next()?.as_os_str();
+                let platform = parts.next()?.as_os_str().to_str()?;
+                // A platform is a directory: a directory member, or one with members.
+                (first == "binaries" && (*is_dir || parts.next().is_some()))
+                    .then(|| platform.to_string())
+            })
+            .collect();
+        platforms.sort();
+        platforms.dedup();
+        platforms
+    }
 }
 
 #[cfg(test)]

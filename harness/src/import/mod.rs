@@ -226,17 +226,35 @@ pub fn unpack(path: &Path, limits: &Limits) -> Result<UnpackedFmu> {
         });
     }
     let bytes = std::fs::read(&xml_path).map_err(|e| Error::io(&xml_path, e))?;
-    let xml = String::from_utf8(bytes).map_err(|e| Error::ModelDescription {
-        fmu: path.to_owned(),
-        message: format!("not UTF-8 (byte {})", e.utf8_error().valid_up_to()),
-    })?;
-    let xml = xml.strip_prefix('\u{feff}').unwrap_or(&xml);
-    let model_description = ModelDescription::parse(path, xml)?;
+    let model_description = parse_model_description(path, bytes)?;
     Ok(UnpackedFmu {
         path: path.to_owned(),
         directory,
         model_description,
     })
+}
+
+/// Parses the bytes of an FMU's `modelDescription.xml` (UTF-8, a byte-order mark
+/// allowed).
+fn parse_model_description(path: &Path, bytes: Vec<u8>) -> Result<ModelDescription> {
+    let xml = String::from_utf8(bytes).map_err(|e| Error::ModelDescription {
+        fmu: path.to_owned(),
+        message: format!("not UTF-8 (byte {})", e.utf8_error().valid_up_to()),
+    })?;
+    let xml = xml.strip_prefix('\u{feff}').unwrap_or(&xml);
+    ModelDescription::parse(path, xml)
+}
+
+/// An FMU's parsed model description and the platforms it has binaries for, read
+/// straight from the archive: nothing is extracted, but the archive is checked exactly
+/// as [`unpack`] checks it. What `cosim info` needs.
+pub fn inspect(path: &Path, limits: &Limits) -> Result<(ModelDescription, Vec<String>)> {
+    let mut checked = archive::open_checked(path, limits)?;
+    let bytes = archive::read_member(path, &mut checked, "modelDescription.xml", limits)?
+        .ok_or_else(|| Error::MissingModelDescription {
+            fmu: path.to_owned(),
+        })?;
+    Ok((parse_model_description(path, bytes)?, checked.platforms()))
 }
 
 impl UnpackedFmu {
