@@ -205,6 +205,7 @@ macro_rules! numeric_accessors {
     ($($get:ident, $set:ident, $t:ty, $get_call:literal, $set_call:literal;)*) => {
         $(
             #[doc = concat!("`", $get_call, "` of `vrs` into `out` (all their elements).")]
+            #[inline]
             pub fn $get(&mut self, vrs: &[u32], out: &mut [$t]) -> Result<(), Error> {
                 if vrs.is_empty() {
                     return Ok(());
@@ -217,6 +218,7 @@ macro_rules! numeric_accessors {
             }
 
             #[doc = concat!("`", $set_call, "` of `vrs` from `values` (all their elements).")]
+            #[inline]
             pub fn $set(&mut self, vrs: &[u32], values: &[$t]) -> Result<(), Error> {
                 if vrs.is_empty() {
                     return Ok(());
@@ -441,6 +443,7 @@ impl Instance3 {
     /// completed step; `Ok(Some(end))` a step after which the FMU asks to end the
     /// simulation (`terminateSimulation`, with OK, Warning or Discard), at
     /// `end.last_successful_time`. Another Discard, Error or Fatal is the error.
+    #[inline]
     pub fn do_step(&mut self, time: f64, step: f64) -> Result<Option<StepEnd>, Error> {
         let mut event_handling_needed = false;
         let mut terminate = false;
@@ -460,20 +463,36 @@ impl Instance3 {
                 &mut last_successful_time,
             )
         });
-        let ends = |terminate: bool| {
-            terminate.then(|| StepEnd {
-                last_successful_time,
-                message: self.sink.last_since(before).unwrap_or_else(|| {
-                    "fmi3DoStep returned terminateSimulation = true".to_string()
-                }),
-            })
+        if result.is_ok() && !terminate {
+            // Every step but the last: nothing to look at.
+            return Ok(None);
+        }
+        self.step_outcome(result, before, terminate, last_successful_time)
+    }
+
+    /// What a step that did not simply complete means, off the per-step path.
+    #[cold]
+    #[inline(never)]
+    fn step_outcome(
+        &self,
+        result: Result<(), Error>,
+        before: u64,
+        terminate: bool,
+        last_successful_time: f64,
+    ) -> Result<Option<StepEnd>, Error> {
+        let ends = || StepEnd {
+            last_successful_time,
+            message: self
+                .sink
+                .last_since(before)
+                .unwrap_or_else(|| "fmi3DoStep returned terminateSimulation = true".to_string()),
         };
         match result {
-            Ok(()) => Ok(ends(terminate)),
+            Ok(()) => Ok(Some(ends())),
             Err(Error::Fmi {
                 status: Status::Discard,
                 ..
-            }) if terminate => Ok(ends(true)),
+            }) if terminate => Ok(Some(ends())),
             Err(Error::Fmi {
                 status: Status::Discard,
                 instance,
