@@ -1,5 +1,6 @@
 //! `cosim info`: a readable account of an FMU, in the manner of `fmpy info`.
 
+use std::borrow::Cow;
 use std::fmt::Write as _;
 
 use crate::import::{Dimension, ModelDescription, UnpackedFmu, Value};
@@ -188,13 +189,14 @@ pub fn describe(md: &ModelDescription, platforms: &[String]) -> String {
         "Unit",
         "Description",
     ];
-    let rows: Vec<[String; 7]> = md
+    // Cells borrow from the description where they can: a large model has hundreds
+    // of thousands of rows.
+    let rows: Vec<[Cow<'_, str>; 7]> = md
         .variables
         .iter()
         .map(|v| {
             // An array's type shows its dimensions: `Float64[3]`, `Int8[n, 2]`.
-            let mut var_type = v.var_type.as_str().to_string();
-            if v.is_array() {
+            let var_type = if v.is_array() {
                 let dims: Vec<String> = v
                     .dimensions
                     .iter()
@@ -203,16 +205,20 @@ pub fn describe(md: &ModelDescription, platforms: &[String]) -> String {
                         Dimension::Variable(i) => md.variables[*i].name.clone(),
                     })
                     .collect();
-                var_type = format!("{var_type}[{}]", dims.join(", "));
-            }
+                Cow::Owned(format!("{}[{}]", v.var_type.as_str(), dims.join(", ")))
+            } else {
+                Cow::Borrowed(v.var_type.as_str())
+            };
             [
-                v.name.clone(),
+                Cow::Borrowed(v.name.as_str()),
                 var_type,
-                v.causality_name().to_string(),
-                v.variability.as_str().to_string(),
-                v.start.as_ref().map(show_value).unwrap_or_default(),
-                v.unit.clone().unwrap_or_default(),
-                v.description.clone().unwrap_or_default(),
+                Cow::Borrowed(v.causality_name()),
+                Cow::Borrowed(v.variability.as_str()),
+                v.start
+                    .as_ref()
+                    .map_or(Cow::Borrowed(""), |s| Cow::Owned(show_value(s))),
+                Cow::Borrowed(v.unit.as_deref().unwrap_or_default()),
+                Cow::Borrowed(v.description.as_deref().unwrap_or_default()),
             ]
         })
         .collect();
@@ -222,20 +228,25 @@ pub fn describe(md: &ModelDescription, platforms: &[String]) -> String {
             *w = (*w).max(cell.chars().count());
         }
     }
+    // Left-aligned columns two spaces apart, the last one unpadded, no trailing space.
     let line = |out: &mut String, cells: &[&str]| {
-        let mut text = String::from("  ");
+        let start = out.len();
+        out.push_str("  ");
         for (i, (cell, w)) in cells.iter().zip(widths).enumerate() {
-            if i + 1 == cells.len() {
-                text.push_str(cell);
-            } else {
-                let _ = write!(text, "{cell:<w$}  ");
+            out.push_str(cell);
+            if i + 1 < cells.len() {
+                let pad = w.saturating_sub(cell.chars().count()) + 2;
+                out.extend(std::iter::repeat_n(' ', pad));
             }
         }
-        let _ = writeln!(out, "{}", text.trim_end());
+        let trimmed = out[start..].trim_end().len();
+        out.truncate(start + trimmed);
+        out.push('\n');
     };
+    out.reserve(rows.len() * (widths.iter().sum::<usize>() + 16));
     line(&mut out, &header);
     for r in &rows {
-        let cells: Vec<&str> = r.iter().map(String::as_str).collect();
+        let cells: [&str; 7] = std::array::from_fn(|i| r[i].as_ref());
         line(&mut out, &cells);
     }
 

@@ -334,18 +334,50 @@ type Parsed<T> = std::result::Result<T, Failure>;
 
 /// Attributes of one element, by name.
 struct Attrs {
-    element: String,
+    element: Name,
     line: usize,
-    map: BTreeMap<String, String>,
+    /// In document order; elements have a handful, so a scan beats a map.
+    map: Vec<(Name, String)>,
+}
+
+/// An element or attribute name: the standard's names are static, any other is kept.
+type Name = std::borrow::Cow<'static, str>;
+
+/// The name for `text`, without an allocation when it is one of the standard's.
+fn name_of(text: &str) -> Name {
+    macro_rules! known {
+        ($($known:literal)*) => {
+            match text {
+                $($known => return Name::Borrowed($known),)*
+                _ => {}
+            }
+        };
+    }
+    known! {
+        "ScalarVariable" "Real" "Integer" "Boolean" "String" "Enumeration" "Float64"
+        "Float32" "Int8" "UInt8" "Int16" "UInt16" "Int32" "UInt32" "Int64" "UInt64"
+        "Binary" "Clock" "Dimension" "Start" "Alias" "Unknown" "Output"
+        "ContinuousStateDerivative" "InitialUnknown" "EventIndicator" "ModelVariables"
+        "ModelStructure" "Outputs" "Derivatives" "InitialUnknowns" "Unit" "BaseUnit"
+        "DisplayUnit" "SimpleType" "Category" "Item" "name" "valueReference"
+        "description" "causality" "variability" "initial" "start" "unit" "min" "max"
+        "nominal" "declaredType" "derivative" "dependencies" "dependenciesKind" "index"
+        "quantity" "displayUnit" "relativeQuantity" "unbounded" "reinit" "canHandleMultipleSetPerTimeInstant"
+        "intermediateUpdate" "previous" "value"
+    }
+    Name::Owned(text.to_string())
 }
 
 impl Attrs {
     fn get(&self, name: &str) -> Option<&str> {
-        self.map.get(name).map(String::as_str)
+        self.map
+            .iter()
+            .find(|(key, _)| key == name)
+            .map(|(_, value)| value.as_str())
     }
 
     fn string(&self, name: &str) -> Option<String> {
-        self.map.get(name).cloned()
+        self.get(name).map(str::to_string)
     }
 
     fn required(&self, name: &str) -> Parsed<&str> {
@@ -410,7 +442,7 @@ struct PendingVariable {
 struct Parser<'a> {
     xml: &'a str,
     reader: quick_xml::Reader<&'a [u8]>,
-    stack: Vec<String>,
+    stack: Vec<Name>,
     md: ModelDescription,
     seen_root: bool,
     seen_model_variables: bool,
@@ -496,20 +528,25 @@ impl<'a> Parser<'a> {
     }
 
     fn attrs(&self, element: &BytesStart<'_>, line: usize) -> Parsed<Attrs> {
-        let name = element.name().as_ref().to_string();
-        let mut map = BTreeMap::new();
+        let name = name_of(element.name().as_ref());
+        let mut map: Vec<(Name, String)> = Vec::with_capacity(8);
         for attr in element.attributes() {
             let attr = attr.map_err(|e| {
                 Failure::Invalid(format!("line {line}: <{name}>: malformed attribute ({e})"))
             })?;
-            let key = attr.key.as_ref().to_string();
+            let key = name_of(attr.key.as_ref());
             let value = attr
                 .normalized_value(XmlVersion::Implicit1_0)
                 .map_err(|e| {
                     Failure::Invalid(format!("line {line}: <{name}> attribute `{key}`: {e}"))
                 })?
                 .into_owned();
-            map.insert(key, value);
+            // quick-xml has already refused a repeated attribute; the last one wins
+            // otherwise, as in a map.
+            match map.iter_mut().find(|(k, _)| *k == key) {
+                Some(slot) => slot.1 = value,
+                None => map.push((key, value)),
+            }
         }
         Ok(Attrs {
             element: name,
@@ -530,7 +567,7 @@ impl<'a> Parser<'a> {
                     let line = self.line_at(pos);
                     let attrs = self.attrs(&e, line)?;
                     self.open(attrs)?;
-                    self.stack.push(e.name().as_ref().to_string());
+                    self.stack.push(name_of(e.name().as_ref()));
                 }
                 Event::Empty(e) => {
                     let line = self.line_at(pos);
@@ -562,12 +599,12 @@ impl<'a> Parser<'a> {
     }
 
     fn parent(&self) -> Option<&str> {
-        self.stack.last().map(String::as_str)
+        self.stack.last().map(|name| name.as_ref())
     }
 
     fn open(&mut self, attrs: Attrs) -> Parsed<()> {
         let depth = self.stack.len();
-        let element = attrs.element.as_str();
+        let element: &str = &attrs.element;
         if depth == 0 {
             if element != "fmiModelDescription" {
                 return Err(Failure::Invalid(format!(
@@ -577,11 +614,11 @@ impl<'a> Parser<'a> {
             }
             return self.root(&attrs);
         }
-        let parent = self.parent().unwrap_or_default().to_string();
+        let parent = self.stack.last().cloned().unwrap_or_default();
         if self.fmi3 {
             return self.open3(&parent, attrs);
         }
-        match (parent.as_str(), element) {
+        match (&*parent, element) {
             ("fmiModelDescription", "CoSimulation") => {
                 self.md.co_simulation = Some(CoSimulation {
                     model_identifier: attrs.required("modelIdentifier")?.to_string(),
@@ -776,7 +813,7 @@ impl<'a> Parser<'a> {
         if self.fmi3 {
             return self.close3(&element);
         }
-        match element.as_str() {
+        match &*element {
             "ScalarVariable" if self.parent() == Some("ModelVariables") => {
                 if let Some(pending) = self.pending.take() {
                     let variable = pending.typed.ok_or_else(|| {
@@ -799,14 +836,17 @@ impl<'a> Parser<'a> {
         if self.fmi3 {
             return self.finish3();
         }
-        let mut names = HashSet::new();
-        for variable in &mut self.md.variables {
-            if !names.insert(variable.name.clone()) {
+        let mut names = HashSet::with_capacity(self.md.variables.len());
+        for variable in &self.md.variables {
+            if !names.insert(variable.name.as_str()) {
                 return Err(Failure::Invalid(format!(
                     "the variable name `{}` is used twice",
                     variable.name
                 )));
             }
+        }
+        drop(names);
+        for variable in &mut self.md.variables {
             if variable.unit.is_none()
                 && variable.var_type == VarType::Real
                 && let Some(declared) = &variable.declared_type

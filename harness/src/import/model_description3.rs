@@ -55,7 +55,7 @@ fn type_names() -> String {
 
 impl Parser<'_> {
     pub(super) fn open3(&mut self, parent: &str, attrs: Attrs) -> Parsed<()> {
-        let element = attrs.element.as_str();
+        let element: &str = &attrs.element;
         match (parent, element) {
             ("fmiModelDescription", "CoSimulation") => {
                 self.md.co_simulation = Some(CoSimulation {
