@@ -487,7 +487,9 @@ impl<'a> Parser<'a> {
                 unit_definitions: Vec::new(),
                 log_categories: Vec::new(),
                 default_experiment: None,
-                variables: Vec::new(),
+                // Every variable has a `valueReference` (and little else does): a
+                // cheap count that spares a large model's table its reallocations.
+                variables: Vec::with_capacity(xml.matches("valueReference=").count()),
                 outputs: Vec::new(),
                 derivatives: Vec::new(),
                 initial_unknowns: Vec::new(),
