@@ -479,7 +479,11 @@ fn run(args: RunArgs) -> Result<RunOutcome> {
 }
 
 fn info(fmu: PathBuf) -> Result<()> {
-    out!("{}", harness::info::info_of(&fmu, &Limits::default())?);
+    let (md, platforms) = harness::import::inspect(&fmu, &Limits::default())?;
+    out!("{}", harness::info::describe(&md, &platforms));
+    // The process ends after this command: freeing a large model's hundreds of
+    // thousands of strings one by one would cost a tenth of the parse, for nothing.
+    std::mem::forget(md);
     Ok(())
 }
 
