@@ -562,38 +562,21 @@ impl Instance {
         logged_before: u64,
     ) -> Result<(), Error> {
         let status = Status::from_raw(raw);
-        match status {
-            Status::Ok => Ok(()),
-            Status::Warning => {
-                if self.sink.received() == logged_before {
-                    self.sink.push(LogMessage {
-                        status,
-                        category: "cosim".to_string(),
-                        message: format!("{call} returned fmi2Warning"),
-                    });
+        match status_failure(
+            &self.sink,
+            &self.library.fatal,
+            &self.name,
+            call,
+            raw,
+            status,
+            logged_before,
+        ) {
+            None => Ok(()),
+            Some(error) => {
+                if status == Status::Error {
+                    self.state = State::Failed;
                 }
-                Ok(())
-            }
-            _ => {
-                match status {
-                    Status::Fatal => self.library.fatal.store(true, Ordering::SeqCst),
-                    Status::Error => self.state = State::Failed,
-                    _ => {}
-                }
-                let mut message = self
-                    .sink
-                    .last_since(logged_before)
-                    .unwrap_or_else(|| "the FMU logged no message".to_string());
-                if raw != status.raw() {
-                    message = format!("unknown status code {raw}; {message}");
-                }
-                Err(Error::Fmi {
-                    instance: self.name.clone(),
-                    call,
-                    status,
-                    time_ns: None,
-                    message,
-                })
+                Err(error)
             }
         }
     }
@@ -1074,6 +1057,52 @@ impl Drop for Instance {
                 (functions.terminate)(self.component());
             }
             (functions.free_instance)(self.component());
+        }
+    }
+}
+
+/// What a status other than OK means, for an instance of either standard: nothing for
+/// a Warning (but a note in the log when the FMU logged nothing with it), else the
+/// error, with the FMU's last message of the call; a Fatal marks the whole library
+/// unusable. The caller marks its own instance failed after an Error.
+pub(super) fn status_failure(
+    sink: &LogSink,
+    fatal: &AtomicBool,
+    instance: &str,
+    call: &'static str,
+    raw: i32,
+    status: Status,
+    logged_before: u64,
+) -> Option<Error> {
+    match status {
+        Status::Ok => None,
+        Status::Warning => {
+            if sink.received() == logged_before {
+                sink.push(LogMessage {
+                    status,
+                    category: "cosim".to_string(),
+                    message: format!("{call} returned {}", status.named_for(call)),
+                });
+            }
+            None
+        }
+        _ => {
+            if status == Status::Fatal {
+                fatal.store(true, Ordering::SeqCst);
+            }
+            let mut message = sink
+                .last_since(logged_before)
+                .unwrap_or_else(|| "the FMU logged no message".to_string());
+            if raw != status.raw() {
+                message = format!("unknown status code {raw}; {message}");
+            }
+            Some(Error::Fmi {
+                instance: instance.to_string(),
+                call,
+                status,
+                time_ns: None,
+                message,
+            })
         }
     }
 }

@@ -19,7 +19,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use fmi3::ffi::{FMI3_OK, fmi3Binary, fmi3Instance, fmi3Status, fmi3String};
 
-use super::ffi::{LoadFailure, LogSink, bind_symbol, open_private, string_from};
+use super::ffi::{LoadFailure, LogSink, bind_symbol, open_private, status_failure, string_from};
 use super::{LogMessage, Status};
 use crate::error::Error;
 
@@ -354,38 +354,21 @@ impl Instance3 {
             0..=4 => Status::from_raw(raw),
             _ => Status::Error,
         };
-        match status {
-            Status::Ok => Ok(()),
-            Status::Warning => {
-                if self.sink.received() == before {
-                    self.sink.push(LogMessage {
-                        status,
-                        category: "cosim".to_string(),
-                        message: format!("{call} returned fmi3Warning"),
-                    });
+        match status_failure(
+            &self.sink,
+            &self.library.fatal,
+            &self.name,
+            call,
+            raw,
+            status,
+            before,
+        ) {
+            None => Ok(()),
+            Some(error) => {
+                if status == Status::Error {
+                    self.state = State::Failed;
                 }
-                Ok(())
-            }
-            _ => {
-                match status {
-                    Status::Fatal => self.library.fatal.store(true, Ordering::SeqCst),
-                    Status::Error => self.state = State::Failed,
-                    _ => {}
-                }
-                let mut message = self
-                    .sink
-                    .last_since(before)
-                    .unwrap_or_else(|| "the FMU logged no message".to_string());
-                if raw != status.raw() {
-                    message = format!("unknown status code {raw}; {message}");
-                }
-                Err(Error::Fmi {
-                    instance: self.name.clone(),
-                    call,
-                    status,
-                    time_ns: None,
-                    message,
-                })
+                Err(error)
             }
         }
     }
