@@ -879,16 +879,23 @@ pub fn run(options: &BenchOptions) -> Result<BenchReport> {
             direct.push(elapsed);
         }
 
-        let (elapsed, stepped, back) = timed_fmi_run(&scenario, fmus)?;
-        fmus = back;
-        if timed {
-            fmi.push(elapsed);
-            fmi_stepping.push(stepped);
-        }
-        let (elapsed, _, back) = timed_fmi_run(&scenario3, fmus3)?;
-        fmus3 = back;
-        if timed {
-            fmi3.push(elapsed);
+        // The FMI 2.0 and FMI 3.0 runs alternate which goes first, so that neither
+        // always runs in the other's wake.
+        for fmi3_first in [round % 2 == 1, round % 2 == 0] {
+            if fmi3_first {
+                let (elapsed, _, back) = timed_fmi_run(&scenario3, fmus3)?;
+                fmus3 = back;
+                if timed {
+                    fmi3.push(elapsed);
+                }
+            } else {
+                let (elapsed, stepped, back) = timed_fmi_run(&scenario, fmus)?;
+                fmus = back;
+                if timed {
+                    fmi.push(elapsed);
+                    fmi_stepping.push(stepped);
+                }
+            }
         }
 
         let (elapsed, bytes, back) = timed_mcap_run(&scenario, fmus, Encoding::Json)?;

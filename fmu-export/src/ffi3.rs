@@ -227,7 +227,7 @@ pub unsafe fn set_debug_logging<M: FmuModel>(
     let function = Function::SetDebugLogging;
     unsafe {
         call::<M>(c, function, |instance| {
-            let name = instance.name_of(function);
+            let name = function.name_in(Standard::Fmi3);
             let pointers = in_slice(categories, n_categories, name, "categories")?;
             let mut names = Vec::with_capacity(pointers.len());
             for &p in pointers {
@@ -309,7 +309,7 @@ pub unsafe fn get_float64<M: FmuModel>(
     let function = Function::GetReal;
     unsafe {
         call::<M>(c, function, |instance| {
-            let name = instance.name_of(function);
+            let name = function.name_in(Standard::Fmi3);
             check_value_count(name, nvr, n_values)?;
             let vrs = in_slice(vr, nvr, name, "valueReferences")?;
             let values = out_slice(values, nvr, name, "values")?;
@@ -353,7 +353,7 @@ unsafe fn get_scalars<M: FmuModel, T>(
 ) -> fmi3Status {
     unsafe {
         call::<M>(c, function, |instance| {
-            let name = instance.name_of(function);
+            let name = function.name_in(Standard::Fmi3);
             check_value_count(name, nvr, n_values)?;
             let vrs = in_slice(vr, nvr, name, "valueReferences")?;
             let values = out_slice(values, nvr, name, "values")?;
@@ -384,7 +384,7 @@ unsafe fn set_scalars<M: FmuModel, T>(
 ) -> fmi3Status {
     unsafe {
         call::<M>(c, function, |instance| {
-            let name = instance.name_of(function);
+            let name = function.name_in(Standard::Fmi3);
             check_value_count(name, nvr, n_values)?;
             let vrs = in_slice(vr, nvr, name, "valueReferences")?;
             let values = in_slice(values, nvr, name, "values")?;
@@ -464,7 +464,7 @@ pub unsafe fn no_values<M: FmuModel>(
 ) -> fmi3Status {
     unsafe {
         call::<M>(c, function, |instance| {
-            let name = instance.name_of(function);
+            let name = function.name_in(Standard::Fmi3);
             let vrs = in_slice(vr, nvr, name, "valueReferences")?;
             let time = time_value_reference::<M>();
             if let Some(&first) = vrs.first()
@@ -654,7 +654,7 @@ unsafe fn partial_derivatives<M: FmuModel>(
     let adjoint = function == Function::GetAdjointDerivative;
     unsafe {
         call::<M>(c, function, |instance| {
-            let name = instance.name_of(function);
+            let name = function.name_in(Standard::Fmi3);
             let (n_seeded, n_sensed) = if adjoint {
                 (n_unknowns, n_knowns)
             } else {
@@ -714,7 +714,7 @@ pub unsafe fn update_discrete_states<M: FmuModel>(
     let function = Function::NewDiscreteStates;
     unsafe {
         call::<M>(c, function, |instance| {
-            let name = instance.name_of(function);
+            let name = function.name_in(Standard::Fmi3);
             let info = instance.new_discrete_states()?;
             for (flag, value) in [
                 (discrete_states_need_update, info.new_discrete_states_needed),
@@ -743,7 +743,7 @@ pub unsafe fn completed_integrator_step<M: FmuModel>(
     let function = Function::CompletedIntegratorStep;
     unsafe {
         call::<M>(c, function, |instance| {
-            let name = instance.name_of(function);
+            let name = function.name_in(Standard::Fmi3);
             let (event, terminate) = instance.completed_integrator_step()?;
             write_out(enter_event_mode, event, name)?;
             write_out(terminate_simulation, terminate, name)
@@ -768,7 +768,7 @@ pub unsafe fn get_count<M: FmuModel>(
                 Function::GetNumberOfContinuousStates => M::state_count(),
                 _ => 0,
             };
-            write_out(n, count, instance.name_of(function))
+            write_out(n, count, function.name_in(Standard::Fmi3))
         })
     }
 }
@@ -785,7 +785,7 @@ pub unsafe fn enter_step_mode<M: FmuModel>(c: fmi3Instance) -> fmi3Status {
             instance.require_co_simulation(function)?;
             Err(Failure::error(format!(
                 "{}: this FMU has no Event Mode in Co-Simulation (hasEventMode=\"false\")",
-                instance.name_of(function)
+                function.name_in(Standard::Fmi3)
             )))
         })
     }
@@ -812,7 +812,7 @@ pub unsafe fn do_step<M: FmuModel>(
     let function = Function::DoStep;
     unsafe {
         call::<M>(c, function, |instance| {
-            let name = instance.name_of(function);
+            let name = function.name_in(Standard::Fmi3);
             if event_handling_needed.is_null()
                 || terminate_simulation.is_null()
                 || early_return.is_null()

@@ -474,7 +474,9 @@ impl<M: FmuModel> Instance<M> {
     /// `fmi2SetReal`. All values are checked before any is applied.
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result {
         let function = Function::SetReal;
-        let name = self.name_of(function);
+        // The name only for messages: it depends on the instance's standard, so it is
+        // looked up on the failure paths alone.
+        let standard = self.standard;
         self.set_all(
             function,
             VarType::Real,
@@ -486,11 +488,20 @@ impl<M: FmuModel> Instance<M> {
                 };
                 if !v.is_finite() {
                     return Err(Failure::error(format!(
-                        "{name}: {} (value reference {vr}) must be finite, got {v}",
+                        "{}: {} (value reference {vr}) must be finite, got {v}",
+                        function.name_in(standard),
                         var.name
                     )));
                 }
-                check_range(name, var.name, vr, v, real.min, real.max, format_real)
+                check_range(
+                    || function.name_in(standard),
+                    var.name,
+                    vr,
+                    v,
+                    real.min,
+                    real.max,
+                    format_real,
+                )
             },
             |var| match &var.kind {
                 Kind::Real(real) => real.set,
@@ -502,7 +513,7 @@ impl<M: FmuModel> Instance<M> {
     /// `fmi2SetInteger`. All values are checked before any is applied.
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result {
         let function = Function::SetInteger;
-        let name = self.name_of(function);
+        let standard = self.standard;
         self.set_all(
             function,
             VarType::Integer,
@@ -512,7 +523,15 @@ impl<M: FmuModel> Instance<M> {
                 let Kind::Integer(int) = &var.kind else {
                     unreachable!("the type was checked")
                 };
-                check_range(name, var.name, vr, v, int.min, int.max, |x| x.to_string())
+                check_range(
+                    || function.name_in(standard),
+                    var.name,
+                    vr,
+                    v,
+                    int.min,
+                    int.max,
+                    |x| x.to_string(),
+                )
             },
             |var| match &var.kind {
                 Kind::Integer(int) => int.set,
@@ -692,12 +711,12 @@ impl<M: FmuModel> Instance<M> {
                 |e: Failure| fail(format!("the stored value is invalid: {}", e.message));
             match (&var.kind, *value) {
                 (Kind::Real(r), StoredValue::Real(x)) if x.is_finite() => {
-                    check_range(name, var.name, vr, x, r.min, r.max, format_real)
+                    check_range(|| name, var.name, vr, x, r.min, r.max, format_real)
                         .map_err(out_of_range)?;
                     (r.set.expect("settable"))(&mut model, x)
                 }
                 (Kind::Integer(i), StoredValue::Integer(x)) => {
-                    check_range(name, var.name, vr, x, i.min, i.max, |x| x.to_string())
+                    check_range(|| name, var.name, vr, x, i.min, i.max, |x| x.to_string())
                         .map_err(out_of_range)?;
                     (i.set.expect("settable"))(&mut model, x)
                 }
@@ -1007,7 +1026,7 @@ fn step_stop_failure(function: &str, end: f64, stop: f64, given_to: &str) -> Fai
 /// [`range_failure`], off the path of every set.
 #[inline(always)]
 fn check_range<T: PartialOrd + Copy>(
-    function: &str,
+    function: impl Fn() -> &'static str,
     name: &str,
     vr: u32,
     v: T,
@@ -1019,7 +1038,7 @@ fn check_range<T: PartialOrd + Copy>(
         && v < min
     {
         return Err(range_failure(
-            function,
+            function(),
             name,
             vr,
             show(v),
@@ -1031,7 +1050,7 @@ fn check_range<T: PartialOrd + Copy>(
         && v > max
     {
         return Err(range_failure(
-            function,
+            function(),
             name,
             vr,
             show(v),

@@ -181,6 +181,7 @@ pub enum Function {
 
 impl Function {
     /// The C name of the function in `standard`.
+    #[inline]
     pub fn name_in(self, standard: Standard) -> &'static str {
         match standard {
             Standard::Fmi2 => self.name(),
@@ -189,6 +190,7 @@ impl Function {
     }
 
     /// The FMI 3.0 name: the function of FMI 3.0 that does what this one does.
+    #[inline]
     fn fmi3_name(self) -> &'static str {
         use Function::*;
         match self {
@@ -244,6 +246,7 @@ impl Function {
     }
 
     /// The C name of the function (FMI 3.0-only functions by their FMI 3.0 name).
+    #[inline]
     pub fn name(self) -> &'static str {
         use Function::*;
         match self {
