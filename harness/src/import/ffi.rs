@@ -338,15 +338,16 @@ unsafe extern "C" fn logger(
     }));
 }
 
-/// The life-cycle state of an [`Instance`], as far as `Drop` needs it.
+/// The life-cycle state of an instance of either standard ([`Instance`],
+/// [`Instance3`](super::Instance3)), as far as `Drop` needs it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum State {
+pub(super) enum State {
     Instantiated,
     Initializing,
     Initialized,
     Terminated,
-    /// A call returned `fmi2Error`: only `fmi2Reset` and `fmi2FreeInstance` are still
-    /// allowed.
+    /// A call returned `fmi2Error` (`fmi3Error`): only reset and freeing the instance
+    /// are still allowed.
     Failed,
 }
 
@@ -562,23 +563,15 @@ impl Instance {
         logged_before: u64,
     ) -> Result<(), Error> {
         let status = Status::from_raw(raw);
-        match status_failure(
+        status_failure(
             &self.sink,
             &self.library.fatal,
+            &mut self.state,
             &self.name,
             call,
-            raw,
-            status,
+            (raw, status),
             logged_before,
-        ) {
-            None => Ok(()),
-            Some(error) => {
-                if status == Status::Error {
-                    self.state = State::Failed;
-                }
-                Err(error)
-            }
-        }
+        )
     }
 
     /// Runs one FMI call and checks its status.
@@ -1061,21 +1054,21 @@ impl Drop for Instance {
     }
 }
 
-/// What a status other than OK means, for an instance of either standard: nothing for
-/// a Warning (but a note in the log when the FMU logged nothing with it), else the
-/// error, with the FMU's last message of the call; a Fatal marks the whole library
-/// unusable. The caller marks its own instance failed after an Error.
+/// What a status other than OK (`raw`, read as `status`) means, for an instance of
+/// either standard: `Ok` for a Warning (with a note in the log when the FMU logged
+/// nothing with it), else the error, with the FMU's last message of the call. An Error
+/// marks the instance failed, a Fatal the whole library unusable.
 pub(super) fn status_failure(
     sink: &LogSink,
     fatal: &AtomicBool,
+    state: &mut State,
     instance: &str,
     call: &'static str,
-    raw: i32,
-    status: Status,
+    (raw, status): (i32, Status),
     logged_before: u64,
-) -> Option<Error> {
+) -> Result<(), Error> {
     match status {
-        Status::Ok => None,
+        Status::Ok => Ok(()),
         Status::Warning => {
             if sink.received() == logged_before {
                 sink.push(LogMessage {
@@ -1084,11 +1077,13 @@ pub(super) fn status_failure(
                     message: format!("{call} returned {}", status.named_for(call)),
                 });
             }
-            None
+            Ok(())
         }
         _ => {
-            if status == Status::Fatal {
-                fatal.store(true, Ordering::SeqCst);
+            match status {
+                Status::Fatal => fatal.store(true, Ordering::SeqCst),
+                Status::Error => *state = State::Failed,
+                _ => {}
             }
             let mut message = sink
                 .last_since(logged_before)
@@ -1096,7 +1091,7 @@ pub(super) fn status_failure(
             if raw != status.raw() {
                 message = format!("unknown status code {raw}; {message}");
             }
-            Some(Error::Fmi {
+            Err(Error::Fmi {
                 instance: instance.to_string(),
                 call,
                 status,

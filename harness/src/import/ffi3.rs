@@ -19,7 +19,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use fmi3::ffi::{FMI3_OK, fmi3Binary, fmi3Instance, fmi3Status, fmi3String};
 
-use super::ffi::{LoadFailure, LogSink, bind_symbol, open_private, status_failure, string_from};
+use super::ffi::{
+    LoadFailure, LogSink, State, bind_symbol, open_private, status_failure, string_from,
+};
 use super::{LogMessage, Status};
 use crate::error::Error;
 
@@ -149,16 +151,6 @@ unsafe extern "C" fn log_message(
             message,
         });
     }));
-}
-
-/// The life-cycle state of an [`Instance3`], as far as `Drop` needs it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum State {
-    Instantiated,
-    Initializing,
-    Initialized,
-    Terminated,
-    Failed,
 }
 
 /// What `fmi3DoStep` reported besides its status.
@@ -354,23 +346,15 @@ impl Instance3 {
             0..=4 => Status::from_raw(raw),
             _ => Status::Error,
         };
-        match status_failure(
+        status_failure(
             &self.sink,
             &self.library.fatal,
+            &mut self.state,
             &self.name,
             call,
-            raw,
-            status,
+            (raw, status),
             before,
-        ) {
-            None => Ok(()),
-            Some(error) => {
-                if status == Status::Error {
-                    self.state = State::Failed;
-                }
-                Err(error)
-            }
-        }
+        )
     }
 
     /// Runs one FMI call and checks its status.
