@@ -245,11 +245,11 @@ to = "b.Enumeration_input"
     }
 }
 
-/// Dahlquist's state through Feedthrough: the pass-through equals Dahlquist's own
-/// reference result at every row (Feedthrough has direct feedthrough, so its output is
-/// read after its input is set at the same point).
-#[test]
-fn dahlquist_into_feedthrough_equals_the_dahlquist_reference() {
+/// FMI 2.0 Dahlquist's state through the Feedthrough at `feedthrough` (either
+/// standard), in one scenario: the pass-through equals Dahlquist's own reference
+/// result at every row (Feedthrough has direct feedthrough, so its output is read after
+/// its input is set at the same point).
+fn assert_dahlquist_through(feedthrough: PathBuf) {
     let text = format!(
         r#"step = 0.1
 stop_time = 10
@@ -262,7 +262,7 @@ from = "dahlquist.x"
 to = "ft.Float64_continuous_input"
 "#,
         fmu2("Dahlquist"),
-        fmu2("Feedthrough")
+        feedthrough
     );
     let scenario = Scenario::from_toml_str(&text, Path::new("."), Path::new("d.toml")).unwrap();
     let (recorder, reason) = run(&scenario);
@@ -271,6 +271,11 @@ to = "ft.Float64_continuous_input"
     assert_eq!(assert_matches(&recorder, "dahlquist", &reference), 1);
     reference.header[1] = "Float64_continuous_output".to_string();
     assert_eq!(assert_matches(&recorder, "ft", &reference), 1);
+}
+
+#[test]
+fn dahlquist_into_feedthrough_equals_the_dahlquist_reference() {
+    assert_dahlquist_through(fmu2("Feedthrough"));
 }
 
 #[test]
@@ -312,31 +317,10 @@ fn fmi3_stair_ends_the_run_at_nine_seconds_with_counter_ten() {
     assert_eq!(recorder.end.as_ref().unwrap().points, 46);
 }
 
-/// FMI 2.0 Dahlquist's state into an FMI 3.0 Feedthrough's Float64 input, in one
-/// scenario: the pass-through equals Dahlquist's reference at every row.
+/// FMI 2.0 Dahlquist's state into an FMI 3.0 Feedthrough's Float64 input.
 #[test]
 fn fmi2_dahlquist_into_fmi3_feedthrough_equals_the_dahlquist_reference() {
-    let text = format!(
-        r#"step = 0.1
-stop_time = 10
-[fmus.dahlquist]
-path = {:?}
-[fmus.ft]
-path = {:?}
-[[connections]]
-from = "dahlquist.x"
-to = "ft.Float64_continuous_input"
-"#,
-        fmu2("Dahlquist"),
-        fmu3("Feedthrough")
-    );
-    let scenario = Scenario::from_toml_str(&text, Path::new("."), Path::new("d.toml")).unwrap();
-    let (recorder, reason) = run(&scenario);
-    assert_eq!(reason, EndReason::Completed);
-    let mut reference = reference_csv("Dahlquist_out.csv");
-    assert_eq!(assert_matches(&recorder, "dahlquist", &reference), 1);
-    reference.header[1] = "Float64_continuous_output".to_string();
-    assert_eq!(assert_matches(&recorder, "ft", &reference), 1);
+    assert_dahlquist_through(fmu3("Feedthrough"));
 }
 
 /// Two FMI 3.0 Feedthrough instances, one connection of every type, with start
