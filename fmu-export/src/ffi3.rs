@@ -19,7 +19,7 @@
 //! `time` (FMI 3.0 requires one), with the value reference after the table's last.
 
 use crate::ffi::{LogCallback, LogSink, c_str, call, in_slice, out_slice, write_out};
-use crate::instance::{FmuKind, Instance};
+use crate::instance::{FmuKind, Instance, article};
 use crate::logging::{Category, Logger};
 use crate::state::{Function, Standard};
 use crate::{Failure, FmuModel, Success};
@@ -472,11 +472,7 @@ pub unsafe fn no_values<M: FmuModel>(
             {
                 return Err(Failure::error(format!(
                     "{name}: value reference {time} (time) is a Float64, not {} {type_name}",
-                    if type_name.starts_with(['A', 'E', 'I', 'O', 'U']) {
-                        "an"
-                    } else {
-                        "a"
-                    }
+                    article(type_name)
                 )));
             }
             instance.no_values(vrs, function, type_name)

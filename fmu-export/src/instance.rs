@@ -974,7 +974,8 @@ fn status_not_available(function: Function, kind: StatusKind) -> Failure {
     ))
 }
 
-fn article(word: &str) -> &'static str {
+/// `a` or `an`, for the word that follows it in a message.
+pub(crate) fn article(word: &str) -> &'static str {
     if word.starts_with(['a', 'e', 'i', 'o', 'u', 'A', 'E', 'I', 'O', 'U']) {
         "an"
     } else {
