@@ -76,52 +76,30 @@ fn write_document<M>(
         .with_attributes(root.iter().map(|(k, v)| (*k, v.as_str())))
         .write_inner_content(|w| {
             if let Some(me) = &info.model_exchange {
-                let attrs: Attrs = vec![
-                    ("modelIdentifier", info.model_identifier.into()),
-                    (
-                        "canGetAndSetFMUState",
-                        xml_bool(me.can_get_and_set_fmu_state).into(),
-                    ),
-                    (
-                        "canSerializeFMUState",
-                        xml_bool(me.can_serialize_fmu_state).into(),
-                    ),
-                    (
-                        "providesDirectionalDerivatives",
-                        xml_bool(me.provides_directional_derivative).into(),
-                    ),
-                    (
-                        "providesAdjointDerivatives",
-                        xml_bool(me.provides_directional_derivative).into(),
-                    ),
-                ];
+                let mut attrs: Attrs = vec![("modelIdentifier", info.model_identifier.into())];
+                push_capabilities(
+                    &mut attrs,
+                    me.can_get_and_set_fmu_state,
+                    me.can_serialize_fmu_state,
+                    me.provides_directional_derivative,
+                );
                 empty(w, "ModelExchange", &attrs)?;
             }
             if let Some(cs) = &info.co_simulation {
-                let attrs: Attrs = vec![
+                let mut attrs: Attrs = vec![
                     ("modelIdentifier", info.model_identifier.into()),
                     (
                         "canHandleVariableCommunicationStepSize",
                         xml_bool(cs.can_handle_variable_communication_step_size).into(),
                     ),
-                    (
-                        "canGetAndSetFMUState",
-                        xml_bool(cs.can_get_and_set_fmu_state).into(),
-                    ),
-                    (
-                        "canSerializeFMUState",
-                        xml_bool(cs.can_serialize_fmu_state).into(),
-                    ),
-                    (
-                        "providesDirectionalDerivatives",
-                        xml_bool(cs.provides_directional_derivative).into(),
-                    ),
-                    (
-                        "providesAdjointDerivatives",
-                        xml_bool(cs.provides_directional_derivative).into(),
-                    ),
-                    ("hasEventMode", "false".into()),
                 ];
+                push_capabilities(
+                    &mut attrs,
+                    cs.can_get_and_set_fmu_state,
+                    cs.can_serialize_fmu_state,
+                    cs.provides_directional_derivative,
+                );
+                attrs.push(("hasEventMode", "false".into()));
                 empty(w, "CoSimulation", &attrs)?;
             }
             write_units(w, s)?;
@@ -151,6 +129,18 @@ fn write_document<M>(
     let mut bytes = w.into_inner();
     bytes.push(b'\n');
     Ok(bytes)
+}
+
+/// The capability flags both interface elements carry, in FMI 3.0's spelling; the
+/// adjoint derivatives come from the same partial derivatives as the directional ones.
+fn push_capabilities(attrs: &mut Attrs, get_set: bool, serialize: bool, derivatives: bool) {
+    attrs.push(("canGetAndSetFMUState", xml_bool(get_set).into()));
+    attrs.push(("canSerializeFMUState", xml_bool(serialize).into()));
+    attrs.push((
+        "providesDirectionalDerivatives",
+        xml_bool(derivatives).into(),
+    ));
+    attrs.push(("providesAdjointDerivatives", xml_bool(derivatives).into()));
 }
 
 /// One variable: its type element carries every attribute.
