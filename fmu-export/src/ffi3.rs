@@ -273,14 +273,21 @@ pub unsafe fn enter_initialization_mode<M: FmuModel>(
 
 /// Checks `nValues`: every variable is a scalar, so it must equal the number of value
 /// references.
+#[inline]
 fn check_value_count(function: &str, nvr: usize, n_values: usize) -> crate::Result<()> {
     if nvr == n_values {
         Ok(())
     } else {
-        Err(Failure::error(format!(
-            "{function}: nValues is {n_values}, but the {nvr} value references are scalars and take {nvr} values"
-        )))
+        Err(value_count_failure(function, nvr, n_values))
     }
+}
+
+#[cold]
+#[inline(never)]
+fn value_count_failure(function: &str, nvr: usize, n_values: usize) -> Failure {
+    Failure::error(format!(
+        "{function}: nValues is {n_values}, but the {nvr} value references are scalars and take {nvr} values"
+    ))
 }
 
 /// Refuses the independent variable `time` where `what` is not possible with it.
@@ -314,25 +321,37 @@ pub unsafe fn get_float64<M: FmuModel>(
             let vrs = in_slice(vr, nvr, name, "valueReferences")?;
             let values = out_slice(values, nvr, name, "values")?;
             // The table's variables first: `time` is not one of them, so a read of it
-            // fails there, and only then is it looked for (off the fast path).
-            let failure = match instance.get_real(vrs, values) {
-                Ok(success) => return Ok(success),
-                Err(failure) => failure,
-            };
-            let time = time_value_reference::<M>();
-            if !vrs.contains(&time) {
-                return Err(failure);
+            // fails there, and only then is it looked for, off the path of every step.
+            match instance.get_real(vrs, values) {
+                Ok(success) => Ok(success),
+                Err(failure) => get_float64_with_time(instance, vrs, values, failure),
             }
-            for (out, &vr) in values.iter_mut().zip(vrs) {
-                if vr == time {
-                    *out = instance.time();
-                } else {
-                    instance.get_real(&[vr], std::slice::from_mut(out))?;
-                }
-            }
-            Ok(Success::Ok)
         })
     }
+}
+
+/// The rest of `fmi3GetFloat64` after the table refused one of `vrs`: the read again
+/// with `time` taken from the instance, or `failure` if `time` is not among them.
+#[cold]
+#[inline(never)]
+fn get_float64_with_time<M: FmuModel>(
+    instance: &Instance<M>,
+    vrs: &[u32],
+    values: &mut [f64],
+    failure: Failure,
+) -> crate::Result {
+    let time = time_value_reference::<M>();
+    if !vrs.contains(&time) {
+        return Err(failure);
+    }
+    for (out, &vr) in values.iter_mut().zip(vrs) {
+        if vr == time {
+            *out = instance.time();
+        } else {
+            instance.get_real(&[vr], std::slice::from_mut(out))?;
+        }
+    }
+    Ok(Success::Ok)
 }
 
 /// A getter of scalars of type `T`: checks `nValues` and the pointers, refuses `time`
@@ -810,13 +829,11 @@ pub unsafe fn do_step<M: FmuModel>(
         call::<M>(c, function, |instance| {
             let name = function.name_in(Standard::Fmi3);
             if event_handling_needed.is_null()
-                || terminate_simulation.is_null()
-                || early_return.is_null()
-                || last_successful_time.is_null()
+                | terminate_simulation.is_null()
+                | early_return.is_null()
+                | last_successful_time.is_null()
             {
-                return Err(Failure::error(format!(
-                    "{name}: eventHandlingNeeded, terminateSimulation, earlyReturn and lastSuccessfulTime must not be NULL"
-                )));
+                return Err(null_step_outputs(name));
             }
             instance.logger().log_call(|| {
                 format!(
@@ -831,6 +848,14 @@ pub unsafe fn do_step<M: FmuModel>(
             result
         })
     }
+}
+
+#[cold]
+#[inline(never)]
+fn null_step_outputs(function: &str) -> Failure {
+    Failure::error(format!(
+        "{function}: eventHandlingNeeded, terminateSimulation, earlyReturn and lastSuccessfulTime must not be NULL"
+    ))
 }
 
 /// `fmi3EvaluateDiscreteStates`: these models have no discrete states, so there is

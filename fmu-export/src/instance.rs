@@ -342,6 +342,7 @@ impl<M: FmuModel> Instance<M> {
     }
 
     /// `fmi2GetReal`. A non-finite value is an error, never returned with `fmi2OK`.
+    #[inline]
     pub fn get_real(&self, vrs: &[u32], values: &mut [f64]) -> Result {
         let variables = M::variables();
         for (out, &vr) in values.iter_mut().zip(vrs) {

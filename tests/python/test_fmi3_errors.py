@@ -101,7 +101,11 @@ def test_bad_calls_are_refused_with_fmi3_names(tmp_path):
         # time reads as the instance's time, and the instance still works.
         p.fmu.doStep(0.0, 0.02)
         assert p.fmu.getFloat64([p.vr("time")]) == [0.02]
-        assert math.isfinite(p.fmu.getFloat64([p.vr("theta")])[0])
+        theta = p.fmu.getFloat64([p.vr("theta")])[0]
+        assert math.isfinite(theta)
+        # time among the table's variables, in any position.
+        assert p.fmu.getFloat64([p.vr("theta"), p.vr("time")]) == [theta, 0.02]
+        assert p.fmu.getFloat64([p.vr("time"), p.vr("theta"), p.vr("time")]) == [0.02, theta, 0.02]
     finally:
         p.free()
     assert all(cat.startswith("logStatus") or cat == "logCalls" for _, cat, _ in LOG)
