@@ -28,6 +28,16 @@ pub fn info_of(path: &std::path::Path, limits: &crate::import::Limits) -> crate:
     Ok(describe(&md, &platforms))
 }
 
+/// Appends `n` spaces to `out`, a slice at a time.
+fn push_spaces(out: &mut String, mut n: usize) {
+    const SPACES: &str = "                                                                ";
+    while n > 0 {
+        let chunk = n.min(SPACES.len());
+        out.push_str(&SPACES[..chunk]);
+        n -= chunk;
+    }
+}
+
 /// Formats a model description (and the platforms the archive has binaries for).
 pub fn describe(md: &ModelDescription, platforms: &[String]) -> String {
     let mut out = String::new();
@@ -222,21 +232,25 @@ pub fn describe(md: &ModelDescription, platforms: &[String]) -> String {
             ]
         })
         .collect();
+    // Each cell's width in characters, counted once.
+    let cell_widths: Vec<[usize; 7]> = rows
+        .iter()
+        .map(|r| std::array::from_fn(|i| r[i].chars().count()))
+        .collect();
     let mut widths = header.map(str::len);
-    for r in &rows {
-        for (w, cell) in widths.iter_mut().zip(r) {
-            *w = (*w).max(cell.chars().count());
+    for w in &cell_widths {
+        for (column, &cell) in widths.iter_mut().zip(w) {
+            *column = (*column).max(cell);
         }
     }
     // Left-aligned columns two spaces apart, the last one unpadded, no trailing space.
-    let line = |out: &mut String, cells: &[&str]| {
+    let line = |out: &mut String, cells: [&str; 7], cell_widths: [usize; 7]| {
         let start = out.len();
         out.push_str("  ");
-        for (i, (cell, w)) in cells.iter().zip(widths).enumerate() {
+        for (i, cell) in cells.iter().enumerate() {
             out.push_str(cell);
             if i + 1 < cells.len() {
-                let pad = w.saturating_sub(cell.chars().count()) + 2;
-                out.extend(std::iter::repeat_n(' ', pad));
+                push_spaces(out, widths[i] - cell_widths[i] + 2);
             }
         }
         let trimmed = out[start..].trim_end().len();
@@ -244,10 +258,9 @@ pub fn describe(md: &ModelDescription, platforms: &[String]) -> String {
         out.push('\n');
     };
     out.reserve(rows.len() * (widths.iter().sum::<usize>() + 16));
-    line(&mut out, &header);
-    for r in &rows {
-        let cells: [&str; 7] = std::array::from_fn(|i| r[i].as_ref());
-        line(&mut out, &cells);
+    line(&mut out, header, header.map(str::len));
+    for (r, w) in rows.iter().zip(cell_widths) {
+        line(&mut out, std::array::from_fn(|i| r[i].as_ref()), w);
     }
 
     if !md.aliases.is_empty() {

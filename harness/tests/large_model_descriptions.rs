@@ -108,3 +108,33 @@ fn four_hundred_thousand_fmi3_variables_resolve_their_references_in_linear_time(
     assert_eq!(md.shape(n, |_| None).unwrap(), [2]);
     assert!(elapsed < BOUND, "{elapsed:?}");
 }
+
+/// One element with `n` distinct attributes, and, if `repeat` is given, that one once
+/// more at the end.
+fn many_attributes(n: usize, repeat: Option<usize>) -> String {
+    let mut attributes: String = (0..n).map(|i| format!(" a{i}=\"{i}\"")).collect();
+    if let Some(i) = repeat {
+        attributes.push_str(&format!(" a{i}=\"again\""));
+    }
+    format!(
+        "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"Wide\" guid=\"{{g}}\">\n<CoSimulation modelIdentifier=\"Wide\"/>\n<VendorAnnotations>\n<Tool name=\"t\"{attributes}/>\n</VendorAnnotations>\n<ModelVariables/>\n<ModelStructure/>\n</fmiModelDescription>\n"
+    )
+}
+
+#[test]
+fn an_element_with_very_many_attributes_parses_in_linear_time() {
+    // Checked pair by pair, 200 000 attributes would take 2e10 comparisons.
+    let n = 200_000;
+    let started = Instant::now();
+    let md = ModelDescription::parse(Path::new("wide.fmu"), &many_attributes(n, None)).unwrap();
+    assert!(md.variables.is_empty());
+    let e = ModelDescription::parse(Path::new("wide.fmu"), &many_attributes(n, Some(123_456)))
+        .unwrap_err()
+        .to_string();
+    let elapsed = started.elapsed();
+    assert!(
+        e.contains("line 4: <Tool> has the attribute `a123456` more than once"),
+        "{e}"
+    );
+    assert!(elapsed < BOUND, "{elapsed:?}");
+}

@@ -7,10 +7,12 @@
 //! the output and state-derivative dependencies from `<ModelStructure>`. Unknown elements (vendor
 //! annotations, source file lists, display units) are skipped.
 
+use std::borrow::Cow;
 use std::collections::{BTreeMap, HashSet};
 use std::path::Path;
 
 use quick_xml::XmlVersion;
+use quick_xml::events::attributes::Attributes;
 use quick_xml::events::{BytesStart, Event};
 
 use crate::error::{Error, Result};
@@ -239,6 +241,10 @@ impl ModelDescription {
                 fmu: fmu.to_owned(),
                 message,
             },
+            Failure::At(at, message) => Error::ModelDescription {
+                fmu: fmu.to_owned(),
+                message: format!("line {}: {message}", line_of(xml, at)),
+            },
             Failure::Unsupported(reason) => Error::Unsupported {
                 fmu: fmu.to_owned(),
                 reason,
@@ -327,17 +333,52 @@ impl ModelDescription {
 
 enum Failure {
     Invalid(String),
+    /// Invalid at a byte offset of the document: the message without its line, which
+    /// is counted only when the error is reported, so that a large document is never
+    /// scanned for line numbers it does not need.
+    At(usize, String),
     Unsupported(String),
 }
 
 type Parsed<T> = std::result::Result<T, Failure>;
 
 /// Attributes of one element, by name.
-struct Attrs {
+struct Attrs<'a> {
     element: Name,
-    line: usize,
-    /// In document order; elements have a handful, so a scan beats a map.
-    map: Vec<(Name, String)>,
+    /// Where the element starts in the document (a byte offset, for [`Failure::At`]).
+    at: usize,
+    /// In document order; elements have a handful, so a scan beats a map. A value
+    /// borrows from the document unless normalizing it changed it (an entity, a
+    /// tab or newline).
+    map: Vec<(Name, Cow<'a, str>)>,
+}
+
+/// The line (from 1) of byte `at` of `xml` (the last line past its end).
+fn line_of(xml: &str, at: usize) -> usize {
+    let before = &xml.as_bytes()[..at.min(xml.len())];
+    1 + memchr::memchr_iter(b'\n', before).count()
+}
+
+/// Elements with at most this many attributes are checked for a repeated one pair by
+/// pair; larger ones (only a hostile file has them) through a set, so that an element
+/// with very many attributes stays linear.
+const PAIRWISE_ATTRIBUTES: usize = 16;
+
+/// The first attribute name of `map` that occurs twice.
+fn repeated_attribute<'m>(map: &'m [(Name, Cow<'_, str>)]) -> Option<&'m str> {
+    if map.len() <= PAIRWISE_ATTRIBUTES {
+        map.iter().enumerate().find_map(|(i, (key, _))| {
+            map[..i]
+                .iter()
+                .any(|(earlier, _)| earlier == key)
+                .then_some(key.as_ref())
+        })
+    } else {
+        let mut seen = HashSet::with_capacity(map.len());
+        map.iter()
+            .find(|(key, _)| !seen.insert(key.as_ref()))
+            .map(|(key, _)| key.as_ref())
+    }
 }
 
 /// An element or attribute name: the standard's names are static, any other is kept.
@@ -368,12 +409,12 @@ fn name_of(text: &str) -> Name {
     Name::Owned(text.to_string())
 }
 
-impl Attrs {
+impl Attrs<'_> {
     fn get(&self, name: &str) -> Option<&str> {
         self.map
             .iter()
             .find(|(key, _)| key == name)
-            .map(|(_, value)| value.as_str())
+            .map(|(_, value)| value.as_ref())
     }
 
     fn string(&self, name: &str) -> Option<String> {
@@ -382,20 +423,22 @@ impl Attrs {
 
     fn required(&self, name: &str) -> Parsed<&str> {
         self.get(name).ok_or_else(|| {
-            Failure::Invalid(format!(
-                "line {}: <{}> lacks the required attribute `{name}`",
-                self.line, self.element
-            ))
+            Failure::At(
+                self.at,
+                format!("<{}> lacks the required attribute `{name}`", self.element),
+            )
         })
     }
 
     fn invalid(&self, name: &str, expected: &str) -> Failure {
-        Failure::Invalid(format!(
-            "line {}: <{}> {name}=\"{}\" is not {expected}",
-            self.line,
-            self.element,
-            self.get(name).unwrap_or_default()
-        ))
+        Failure::At(
+            self.at,
+            format!(
+                "<{}> {name}=\"{}\" is not {expected}",
+                self.element,
+                self.get(name).unwrap_or_default()
+            ),
+        )
     }
 
     fn bool(&self, name: &str) -> Parsed<bool> {
@@ -433,9 +476,32 @@ impl Attrs {
     }
 }
 
+/// Reads `attributes` of the element `element` (at byte `at`) into `map`, in document
+/// order. A repeated attribute is refused afterwards ([`repeated_attribute`]), in one
+/// pass over all of them, rather than by quick-xml's check, which allocates for every
+/// element.
+fn collect_attributes<'b>(
+    mut attributes: Attributes<'b>,
+    element: &str,
+    at: usize,
+    map: &mut Vec<(Name, Cow<'b, str>)>,
+) -> Parsed<()> {
+    attributes.with_checks(false);
+    for attr in attributes {
+        let attr =
+            attr.map_err(|e| Failure::At(at, format!("<{element}>: malformed attribute ({e})")))?;
+        let key = name_of(attr.key.as_ref());
+        let value = attr
+            .normalized_value(XmlVersion::Implicit1_0)
+            .map_err(|e| Failure::At(at, format!("<{element}> attribute `{key}`: {e}")))?;
+        map.push((key, value));
+    }
+    Ok(())
+}
+
 /// A `<ScalarVariable>` whose type element has not been seen yet.
-struct PendingVariable {
-    attrs: Attrs,
+struct PendingVariable<'a> {
+    attrs: Attrs<'a>,
     typed: Option<ScalarVariable>,
 }
 
@@ -446,7 +512,7 @@ struct Parser<'a> {
     md: ModelDescription,
     seen_root: bool,
     seen_model_variables: bool,
-    pending: Option<PendingVariable>,
+    pending: Option<PendingVariable<'a>>,
     raw_outputs: Vec<(usize, Option<Vec<usize>>, usize)>,
     raw_derivatives: Vec<(usize, Option<Vec<usize>>, usize)>,
     simple_type_units: BTreeMap<String, String>,
@@ -454,13 +520,9 @@ struct Parser<'a> {
     /// Whether the root says FMI 3.0: then [`Parser::open3`] reads the elements.
     fmi3: bool,
     /// The FMI 3.0 variable element being read, until it closes.
-    pending3: Option<Pending3>,
+    pending3: Option<Pending3<'a>>,
     /// FMI 3.0 `<ModelStructure>` entries, by value reference, resolved in `finish3`.
     raw_structure3: Vec<RawUnknown3>,
-    /// The last position a line number was asked for, and its line: elements come
-    /// in document order, so each newline is counted once and the whole parse stays
-    /// linear in the size of the document.
-    line_cursor: std::cell::Cell<(usize, usize)>,
 }
 
 impl<'a> Parser<'a> {
@@ -489,7 +551,9 @@ impl<'a> Parser<'a> {
                 default_experiment: None,
                 // Every variable has a `valueReference` (and little else does): a
                 // cheap count that spares a large model's table its reallocations.
-                variables: Vec::with_capacity(xml.matches("valueReference=").count()),
+                variables: Vec::with_capacity(
+                    memchr::memmem::find_iter(xml.as_bytes(), "valueReference=").count(),
+                ),
                 outputs: Vec::new(),
                 derivatives: Vec::new(),
                 initial_unknowns: Vec::new(),
@@ -506,74 +570,64 @@ impl<'a> Parser<'a> {
             fmi3: false,
             pending3: None,
             raw_structure3: Vec::new(),
-            line_cursor: std::cell::Cell::new((0, 1)),
         }
     }
 
-    /// The line (from 1) of byte `pos`, counting on from the previous call's
-    /// position (from the start only when asked for an earlier one).
-    fn line_at(&self, pos: u64) -> usize {
-        let pos = usize::try_from(pos)
-            .unwrap_or(usize::MAX)
-            .min(self.xml.len());
-        let (from, line) = match self.line_cursor.get() {
-            (from, line) if from <= pos => (from, line),
-            _ => (0, 1),
-        };
-        let line = line
-            + self.xml.as_bytes()[from..pos]
-                .iter()
-                .filter(|&&b| b == b'\n')
-                .count();
-        self.line_cursor.set((pos, line));
-        line
+    /// `part` as a slice of the document itself, if it is one (the events of a reader
+    /// over a `&str` borrow from it), so that what is parsed from it can borrow from
+    /// the document too.
+    fn in_document(&self, part: &str) -> Option<&'a str> {
+        let start = (part.as_ptr() as usize).checked_sub(self.xml.as_ptr() as usize)?;
+        self.xml.get(start..start.checked_add(part.len())?)
     }
 
-    fn attrs(&self, element: &BytesStart<'_>, line: usize) -> Parsed<Attrs> {
+    fn attrs(&self, element: &BytesStart<'_>, at: usize) -> Parsed<Attrs<'a>> {
         let name = name_of(element.name().as_ref());
-        let mut map: Vec<(Name, String)> = Vec::with_capacity(8);
-        for attr in element.attributes() {
-            let attr = attr.map_err(|e| {
-                Failure::Invalid(format!("line {line}: <{name}>: malformed attribute ({e})"))
-            })?;
-            let key = name_of(attr.key.as_ref());
-            let value = attr
-                .normalized_value(XmlVersion::Implicit1_0)
-                .map_err(|e| {
-                    Failure::Invalid(format!("line {line}: <{name}> attribute `{key}`: {e}"))
-                })?
-                .into_owned();
-            // quick-xml has already refused a repeated attribute; the last one wins
-            // otherwise, as in a map.
-            match map.iter_mut().find(|(k, _)| *k == key) {
-                Some(slot) => slot.1 = value,
-                None => map.push((key, value)),
+        let name_len = element.name().as_ref().len();
+        let mut map: Vec<(Name, Cow<'a, str>)> = Vec::with_capacity(8);
+        // The values borrow from the document, read through the element's own text.
+        match self.in_document(element) {
+            Some(content) => {
+                collect_attributes(Attributes::new(content, name_len), &name, at, &mut map)?
             }
+            None => {
+                let mut owned = Vec::new();
+                collect_attributes(element.attributes(), &name, at, &mut owned)?;
+                map.extend(
+                    owned
+                        .into_iter()
+                        .map(|(k, v)| (k, Cow::Owned(v.into_owned()))),
+                );
+            }
+        }
+        if let Some(key) = repeated_attribute(&map) {
+            return Err(Failure::At(
+                at,
+                format!("<{name}> has the attribute `{key}` more than once"),
+            ));
         }
         Ok(Attrs {
             element: name,
-            line,
+            at,
             map,
         })
     }
 
     fn run(mut self) -> Parsed<ModelDescription> {
         loop {
-            let pos = self.reader.buffer_position();
+            let pos = usize::try_from(self.reader.buffer_position()).unwrap_or(usize::MAX);
             let event = self.reader.read_event().map_err(|e| {
-                let line = self.line_at(self.reader.error_position());
-                Failure::Invalid(format!("line {line}: malformed XML ({e})"))
+                let at = usize::try_from(self.reader.error_position()).unwrap_or(usize::MAX);
+                Failure::At(at, format!("malformed XML ({e})"))
             })?;
             match event {
                 Event::Start(e) => {
-                    let line = self.line_at(pos);
-                    let attrs = self.attrs(&e, line)?;
+                    let attrs = self.attrs(&e, pos)?;
                     self.open(attrs)?;
                     self.stack.push(name_of(e.name().as_ref()));
                 }
                 Event::Empty(e) => {
-                    let line = self.line_at(pos);
-                    let attrs = self.attrs(&e, line)?;
+                    let attrs = self.attrs(&e, pos)?;
                     let name = attrs.element.clone();
                     self.open(attrs)?;
                     self.stack.push(name);
@@ -604,15 +658,15 @@ impl<'a> Parser<'a> {
         self.stack.last().map(|name| name.as_ref())
     }
 
-    fn open(&mut self, attrs: Attrs) -> Parsed<()> {
+    fn open(&mut self, attrs: Attrs<'a>) -> Parsed<()> {
         let depth = self.stack.len();
         let element: &str = &attrs.element;
         if depth == 0 {
             if element != "fmiModelDescription" {
-                return Err(Failure::Invalid(format!(
-                    "line {}: the root element is <{element}>, not <fmiModelDescription>",
-                    attrs.line
-                )));
+                return Err(Failure::At(
+                    attrs.at,
+                    format!("the root element is <{element}>, not <fmiModelDescription>"),
+                ));
             }
             return self.root(&attrs);
         }
@@ -702,7 +756,7 @@ impl<'a> Parser<'a> {
                             .map_err(|_| attrs.invalid("dependencies", "a list of indices"))
                     })
                     .transpose()?;
-                let raw = (index as usize, dependencies, attrs.line);
+                let raw = (index as usize, dependencies, attrs.at);
                 if parent == "Outputs" {
                     self.raw_outputs.push(raw);
                 } else {
@@ -749,11 +803,13 @@ impl<'a> Parser<'a> {
         };
         let sv = &pending.attrs;
         if pending.typed.is_some() {
-            return Err(Failure::Invalid(format!(
-                "line {}: variable `{}` has more than one type element",
-                type_attrs.line,
-                sv.get("name").unwrap_or_default()
-            )));
+            return Err(Failure::At(
+                type_attrs.at,
+                format!(
+                    "variable `{}` has more than one type element",
+                    sv.get("name").unwrap_or_default()
+                ),
+            ));
         }
         let name = sv.required("name")?.to_string();
         let value_reference = sv.required_u32("valueReference")?;
@@ -780,10 +836,10 @@ impl<'a> Parser<'a> {
             .get("start")
             .map(|text| {
                 Value::parse(var_type, text).ok_or_else(|| {
-                    Failure::Invalid(format!(
-                        "line {}: variable `{name}`: start=\"{text}\" is not a valid {var_type}",
-                        type_attrs.line
-                    ))
+                    Failure::At(
+                        type_attrs.at,
+                        format!("variable `{name}`: start=\"{text}\" is not a valid {var_type}"),
+                    )
                 })
             })
             .transpose()?;
@@ -819,11 +875,13 @@ impl<'a> Parser<'a> {
             "ScalarVariable" if self.parent() == Some("ModelVariables") => {
                 if let Some(pending) = self.pending.take() {
                     let variable = pending.typed.ok_or_else(|| {
-                        Failure::Invalid(format!(
-                            "line {}: variable `{}` has no type element (Real, Integer, ...)",
-                            pending.attrs.line,
-                            pending.attrs.get("name").unwrap_or_default()
-                        ))
+                        Failure::At(
+                            pending.attrs.at,
+                            format!(
+                                "variable `{}` has no type element (Real, Integer, ...)",
+                                pending.attrs.get("name").unwrap_or_default()
+                            ),
+                        )
                     })?;
                     self.md.variables.push(variable);
                 }
@@ -857,23 +915,26 @@ impl<'a> Parser<'a> {
             }
         }
         let count = self.md.variables.len();
-        let check = |index: usize, line: usize| {
+        let check = |index: usize, at: usize| {
             if index == 0 || index > count {
-                Err(Failure::Invalid(format!(
-                    "line {line}: <Unknown> refers to variable index {index}, but there are {count} variables"
-                )))
+                Err(Failure::At(
+                    at,
+                    format!(
+                        "<Unknown> refers to variable index {index}, but there are {count} variables"
+                    ),
+                ))
             } else {
                 Ok(index - 1)
             }
         };
         let unknowns = |raw: Vec<(usize, Option<Vec<usize>>, usize)>| {
             raw.into_iter()
-                .map(|(index, dependencies, line)| {
-                    let variable = check(index, line)?;
+                .map(|(index, dependencies, at)| {
+                    let variable = check(index, at)?;
                     let dependencies = dependencies
                         .map(|deps| {
                             deps.into_iter()
-                                .map(|d| check(d, line))
+                                .map(|d| check(d, at))
                                 .collect::<Parsed<Vec<_>>>()
                         })
                         .transpose()?;
@@ -956,6 +1017,24 @@ mod tests {
 
     fn parse(xml: &str) -> Result<ModelDescription> {
         ModelDescription::parse(Path::new("test.fmu"), xml)
+    }
+
+    #[test]
+    fn a_repeated_attribute_is_refused_by_name_and_line() {
+        // Line 14 is the <ScalarVariable> of `y`.
+        let xml = XML.replacen(
+            r#"name="y" valueReference="1" causality="output""#,
+            r#"name="y" valueReference="1" causality="output" name="z""#,
+            1,
+        );
+        let e = parse(&xml).unwrap_err().to_string();
+        assert!(
+            e.contains("line 14: <ScalarVariable> has the attribute `name` more than once"),
+            "{e}"
+        );
+        // A value that normalizing changes (an entity) is still read and compared.
+        let xml = XML.replacen(r#"guid="{1234}""#, r#"guid="{12&amp;34}""#, 1);
+        assert_eq!(parse(&xml).unwrap().guid, "{12&34}");
     }
 
     #[test]

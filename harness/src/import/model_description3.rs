@@ -1,5 +1,5 @@
 //! The FMI 3.0 elements of `modelDescription.xml`, read by the same [`Parser`] as FMI
-//! 2.0 (one event loop, one attribute reader, one line counter), once the root said
+//! 2.0 (one event loop, one attribute reader, one way to say where an error is), once the root said
 //! `fmiVersion="3.0"`.
 //!
 //! What differs from FMI 2.0: variables are typed elements (`<Float64 .../>`) directly
@@ -20,10 +20,10 @@ use fmi3::schema::VarType as T3;
 
 /// An FMI 3.0 variable element whose children (`<Dimension>`, `<Start>`) are still
 /// being read.
-pub(super) struct Pending3 {
-    attrs: Attrs,
+pub(super) struct Pending3<'a> {
+    attrs: Attrs<'a>,
     var_type: T3,
-    /// `(start, valueReference, line)` of each `<Dimension>`.
+    /// `(start, valueReference, at)` of each `<Dimension>` (`at`: its byte offset).
     dimensions: Vec<(Option<u64>, Option<u32>, usize)>,
     /// The `value` of each `<Start>` child.
     starts: Vec<String>,
@@ -45,7 +45,8 @@ pub(super) struct RawUnknown3 {
     list: StructureList,
     value_reference: u32,
     dependencies: Option<Vec<u32>>,
-    line: usize,
+    /// Its byte offset, for [`Failure::At`].
+    at: usize,
 }
 
 /// The element names of the FMI 3.0 types, for messages.
@@ -53,8 +54,8 @@ fn type_names() -> String {
     T3::ALL.map(T3::as_str).join(", ")
 }
 
-impl Parser<'_> {
-    pub(super) fn open3(&mut self, parent: &str, attrs: Attrs) -> Parsed<()> {
+impl<'a> Parser<'a> {
+    pub(super) fn open3(&mut self, parent: &str, attrs: Attrs<'a>) -> Parsed<()> {
         let element: &str = &attrs.element;
         match (parent, element) {
             ("fmiModelDescription", "CoSimulation") => {
@@ -121,12 +122,14 @@ impl Parser<'_> {
             }
             ("ModelVariables", _) => {
                 let Some(var_type) = T3::parse(element) else {
-                    return Err(Failure::Invalid(format!(
-                        "line {}: <ModelVariables> has an unknown element <{element}> \
+                    return Err(Failure::At(
+                        attrs.at,
+                        format!(
+                            "<ModelVariables> has an unknown element <{element}> \
                          (an FMI 3.0 variable is one of {})",
-                        attrs.line,
-                        type_names()
-                    )));
+                            type_names()
+                        ),
+                    ));
                 };
                 self.pending3 = Some(Pending3 {
                     attrs,
@@ -142,7 +145,7 @@ impl Parser<'_> {
                     self.stack[n - 2] == "ModelVariables"
                 } =>
             {
-                let line = attrs.line;
+                let at = attrs.at;
                 if element == "Alias" {
                     let name = attrs.required("name")?.to_string();
                     if let Some(p) = self.pending3.as_mut() {
@@ -159,12 +162,14 @@ impl Parser<'_> {
                         .transpose()?;
                     let vr = attrs.u32("valueReference")?;
                     if size.is_some() == vr.is_some() {
-                        return Err(Failure::Invalid(format!(
-                            "line {line}: <Dimension> needs exactly one of `start` and `valueReference`"
-                        )));
+                        return Err(Failure::At(
+                            at,
+                            "<Dimension> needs exactly one of `start` and `valueReference`"
+                                .to_string(),
+                        ));
                     }
                     if let Some(p) = self.pending3.as_mut() {
-                        p.dimensions.push((size, vr, line));
+                        p.dimensions.push((size, vr, at));
                     }
                 } else {
                     let value = attrs.required("value")?.to_string();
@@ -198,7 +203,7 @@ impl Parser<'_> {
                     list,
                     value_reference,
                     dependencies,
-                    line: attrs.line,
+                    at: attrs.at,
                 });
             }
             _ => {}
@@ -258,11 +263,18 @@ impl Parser<'_> {
             }
         }
         let variables = &self.md.variables;
-        let resolve = |vr: u32, what: &str| {
+        // `what` names the referring attribute or element, `at` its position, both
+        // only for the message.
+        let resolve = |vr: u32, at: Option<usize>, what: &dyn Fn() -> String| {
             by_vr.get(&vr).copied().ok_or_else(|| {
-                Failure::Invalid(format!(
-                    "{what} refers to valueReference {vr}, which no variable has"
-                ))
+                let message = format!(
+                    "{} refers to valueReference {vr}, which no variable has",
+                    what()
+                );
+                match at {
+                    Some(at) => Failure::At(at, message),
+                    None => Failure::Invalid(message),
+                }
             })
         };
         // `derivative` and `<Dimension valueReference>` hold value references until
@@ -272,10 +284,9 @@ impl Parser<'_> {
             let derivative = variable
                 .derivative
                 .map(|vr| {
-                    resolve(
-                        vr as u32,
-                        &format!("the `derivative` attribute of `{}`", variable.name),
-                    )
+                    resolve(vr as u32, None, &|| {
+                        format!("the `derivative` attribute of `{}`", variable.name)
+                    })
                 })
                 .transpose()?;
             let mut dimensions = Vec::with_capacity(variable.dimensions.len());
@@ -283,16 +294,17 @@ impl Parser<'_> {
                 dimensions.push(match *d {
                     Dimension::Fixed(n) => Dimension::Fixed(n),
                     Dimension::Variable(vr) => {
-                        let what = format!("a <Dimension> of `{}`", variable.name);
-                        let p = resolve(vr as u32, &what)?;
+                        let what = || format!("a <Dimension> of `{}`", variable.name);
+                        let p = resolve(vr as u32, None, &what)?;
                         let parameter = &variables[p];
                         let integer = fmi3_integer(parameter.var_type);
                         let fixed =
                             parameter.structural || parameter.variability == Variability::Constant;
                         if !integer || !fixed || parameter.is_array() {
                             return Err(Failure::Invalid(format!(
-                                "{what} refers to `{}`, which is not a scalar integer \
+                                "{} refers to `{}`, which is not a scalar integer \
                                  structural parameter or constant",
+                                what(),
                                 parameter.name
                             )));
                         }
@@ -307,13 +319,19 @@ impl Parser<'_> {
             variable.dimensions = dimensions;
         }
         for raw in std::mem::take(&mut self.raw_structure3) {
-            let what = format!("line {}: <ModelStructure> entry", raw.line);
-            let variable = resolve(raw.value_reference, &what)?;
+            let at = Some(raw.at);
+            let variable = resolve(raw.value_reference, at, &|| {
+                "<ModelStructure> entry".to_string()
+            })?;
             let dependencies = raw
                 .dependencies
                 .map(|deps| {
                     deps.into_iter()
-                        .map(|d| resolve(d, &format!("{what} (dependencies)")))
+                        .map(|d| {
+                            resolve(d, at, &|| {
+                                "<ModelStructure> entry (dependencies)".to_string()
+                            })
+                        })
                         .collect::<Parsed<Vec<_>>>()
                 })
                 .transpose()?;
@@ -325,11 +343,14 @@ impl Parser<'_> {
                 StructureList::Output => self.md.outputs.push(unknown),
                 StructureList::ContinuousStateDerivative => {
                     if self.md.variables[variable].derivative.is_none() {
-                        return Err(Failure::Invalid(format!(
-                            "line {}: <ContinuousStateDerivative> lists `{}`, which has no \
+                        return Err(Failure::At(
+                            raw.at,
+                            format!(
+                                "<ContinuousStateDerivative> lists `{}`, which has no \
                              `derivative` attribute",
-                            raw.line, self.md.variables[variable].name
-                        )));
+                                self.md.variables[variable].name
+                            ),
+                        ));
                     }
                     self.md.derivatives.push(unknown);
                 }
@@ -371,12 +392,14 @@ fn variable3(pending: Pending3) -> Parsed<ScalarVariable> {
         }
     };
     if variability == Variability::Continuous && !floating {
-        return Err(Failure::Invalid(format!(
-            "line {}: variable `{name}` is {} and cannot be continuous (only Float32 and \
+        return Err(Failure::At(
+            attrs.at,
+            format!(
+                "variable `{name}` is {} and cannot be continuous (only Float32 and \
              Float64 can)",
-            attrs.line,
-            VarType::Fmi3(t3).with_article()
-        )));
+                VarType::Fmi3(t3).with_article()
+            ),
+        ));
     }
     let initial = attrs
         .get("initial")
@@ -397,10 +420,10 @@ fn variable3(pending: Pending3) -> Parsed<ScalarVariable> {
     // the <Start> children (String, Binary).
     let texts: Vec<&str> = match (attrs.get("start"), starts.is_empty()) {
         (Some(_), false) => {
-            return Err(Failure::Invalid(format!(
-                "line {}: variable `{name}` has both a start attribute and <Start> elements",
-                attrs.line
-            )));
+            return Err(Failure::At(
+                attrs.at,
+                format!("variable `{name}` has both a start attribute and <Start> elements"),
+            ));
         }
         (Some(text), true) if matches!(kind, ValueKind::String | ValueKind::Binary) => {
             vec![text]
@@ -416,10 +439,10 @@ fn variable3(pending: Pending3) -> Parsed<ScalarVariable> {
                 None if kind == ValueKind::Binary => " (hexadecimal bytes)".to_string(),
                 None => String::new(),
             };
-            Failure::Invalid(format!(
-                "line {}: variable `{name}`: start=\"{text}\" is not a valid {t3}{range}",
-                attrs.line
-            ))
+            Failure::At(
+                attrs.at,
+                format!("variable `{name}`: start=\"{text}\" is not a valid {t3}{range}"),
+            )
         })
     };
     let start = if texts.is_empty() {
@@ -436,29 +459,32 @@ fn variable3(pending: Pending3) -> Parsed<ScalarVariable> {
         if let Some(n) = fixed
             && n != values.len() as u64
         {
-            return Err(Failure::Invalid(format!(
-                "line {}: variable `{name}` has {} start values for its {n} elements",
-                attrs.line,
-                values.len()
-            )));
+            return Err(Failure::At(
+                attrs.at,
+                format!(
+                    "variable `{name}` has {} start values for its {n} elements",
+                    values.len()
+                ),
+            ));
         }
         Some(Value::Array(values))
     } else if texts.len() > 1 {
-        return Err(Failure::Invalid(format!(
-            "line {}: the scalar `{name}` has {} start values",
-            attrs.line,
-            texts.len()
-        )));
+        return Err(Failure::At(
+            attrs.at,
+            format!("the scalar `{name}` has {} start values", texts.len()),
+        ));
     } else {
         Some(parse_one(texts[0])?)
     };
     let derivative = attrs.u32("derivative")?.map(|vr| vr as usize);
     if derivative.is_some() && !floating {
-        return Err(Failure::Invalid(format!(
-            "line {}: variable `{name}` has a `derivative` but is {}",
-            attrs.line,
-            var_type.with_article()
-        )));
+        return Err(Failure::At(
+            attrs.at,
+            format!(
+                "variable `{name}` has a `derivative` but is {}",
+                var_type.with_article()
+            ),
+        ));
     }
     Ok(ScalarVariable {
         name,
