@@ -479,8 +479,12 @@ fn run(args: RunArgs) -> Result<RunOutcome> {
 }
 
 fn info(fmu: PathBuf) -> Result<()> {
+    use std::io::Write as _;
     let (md, platforms) = harness::import::inspect(&fmu, &Limits::default())?;
-    out!("{}", harness::info::describe(&md, &platforms));
+    // A closed stdout ends the listing quietly, as for `out!`.
+    let mut stdout = std::io::stdout().lock();
+    let _ = harness::info::write_description(&md, &platforms, &mut stdout)
+        .and_then(|()| stdout.flush());
     // The process ends after this command: freeing a large model's hundreds of
     // thousands of strings one by one would cost a tenth of the parse, for nothing.
     std::mem::forget(md);

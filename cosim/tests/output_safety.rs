@@ -1,6 +1,7 @@
 //! Output that survives signals, races and a closed stdout: `cosim run` stopped by
 //! SIGTERM or SIGHUP (or while loading), killed by SIGKILL, piped into `head -0`,
-//! run twice at once on the same `--out`, or given the same file twice.
+//! run twice at once on the same `--out`, or given the same file twice; and `cosim
+//! info`, whose long listing is streamed, read only in part.
 
 mod common;
 
@@ -211,4 +212,47 @@ fn an_output_under_a_regular_file_names_that_file() {
         err.contains(&format!("{} exists and is not a directory", file.display())),
         "{err}"
     );
+}
+
+/// The controller with `n` extra local variables: an `info` listing far longer than
+/// one piece of output.
+fn large_controller(dir: &std::path::Path, n: usize) -> PathBuf {
+    let fmu = dir.join("Large.fmu");
+    with_model_description(&controller(), &fmu, |xml| {
+        let extra: String = (0..n)
+            .map(|i| {
+                format!(
+                    "<ScalarVariable name=\"extra_{i}\" valueReference=\"{}\" causality=\"local\"><Real/></ScalarVariable>\n",
+                    100_000 + i
+                )
+            })
+            .collect();
+        xml.replacen("</ModelVariables>", &format!("{extra}</ModelVariables>"), 1)
+    });
+    fmu
+}
+
+#[test]
+fn info_streams_the_same_text_as_the_library_and_a_closed_stdout_ends_it_quietly() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = large_controller(dir.path(), 20_000);
+    // Whole: what the library formats, byte for byte.
+    let o = cosim(&["info", arg(&fmu)]);
+    let expected = harness::info::info_of(&fmu, &harness::import::Limits::default()).unwrap();
+    assert!(expected.len() > 500_000, "{} bytes", expected.len());
+    assert_eq!(ok(&o), expected);
+    // `| head -c 100`: the reader goes away after the first bytes.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_cosim"))
+        .args(["info", arg(&fmu)])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = [0u8; 100];
+    std::io::Read::read_exact(child.stdout.as_mut().unwrap(), &mut first).unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stderr(&o).is_empty(), "{}", stderr(&o));
+    assert_eq!(&first[..], &expected.as_bytes()[..100]);
 }

@@ -3,7 +3,7 @@
 use std::borrow::Cow;
 use std::fmt::Write as _;
 
-use crate::import::{Dimension, ModelDescription, UnpackedFmu, Value};
+use crate::import::{Dimension, ModelDescription, ScalarVariable, UnpackedFmu, Value};
 
 fn yes_no(b: bool) -> &'static str {
     if b { "yes" } else { "no" }
@@ -40,7 +40,63 @@ fn push_spaces(out: &mut String, mut n: usize) {
 
 /// Formats a model description (and the platforms the archive has binaries for).
 pub fn describe(md: &ModelDescription, platforms: &[String]) -> String {
-    let mut out = String::new();
+    let mut bytes = Vec::new();
+    // Writing into a Vec cannot fail, and every piece is a &str.
+    let _ = write_description(md, platforms, &mut bytes);
+    String::from_utf8(bytes).unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned())
+}
+
+/// The text is written to the destination in pieces of about this size, so that a
+/// large model's table is never held whole.
+const PIECE: usize = 64 * 1024;
+
+/// Hands `out` to `dest` once it holds a piece's worth.
+fn pass_on(out: &mut String, dest: &mut dyn std::io::Write) -> std::io::Result<()> {
+    if out.len() >= PIECE {
+        dest.write_all(out.as_bytes())?;
+        out.clear();
+    }
+    Ok(())
+}
+
+/// The cells of `v`'s row in the variable table. They borrow from the description
+/// where they can.
+fn cells<'m>(md: &'m ModelDescription, v: &'m ScalarVariable) -> [Cow<'m, str>; 7] {
+    // An array's type shows its dimensions: `Float64[3]`, `Int8[n, 2]`.
+    let var_type = if v.is_array() {
+        let dims: Vec<String> = v
+            .dimensions
+            .iter()
+            .map(|d| match d {
+                Dimension::Fixed(n) => n.to_string(),
+                Dimension::Variable(i) => md.variables[*i].name.clone(),
+            })
+            .collect();
+        Cow::Owned(format!("{}[{}]", v.var_type.as_str(), dims.join(", ")))
+    } else {
+        Cow::Borrowed(v.var_type.as_str())
+    };
+    [
+        Cow::Borrowed(v.name.as_str()),
+        var_type,
+        Cow::Borrowed(v.causality_name()),
+        Cow::Borrowed(v.variability.as_str()),
+        v.start
+            .as_ref()
+            .map_or(Cow::Borrowed(""), |s| Cow::Owned(show_value(s))),
+        Cow::Borrowed(v.unit.as_deref().unwrap_or_default()),
+        Cow::Borrowed(v.description.as_deref().unwrap_or_default()),
+    ]
+}
+
+/// [`describe`] into `dest`, a piece at a time: the variable table of a large model
+/// goes out as it is formatted (its column widths are taken in a first pass).
+pub fn write_description(
+    md: &ModelDescription,
+    platforms: &[String],
+    dest: &mut dyn std::io::Write,
+) -> std::io::Result<()> {
+    let mut out = String::with_capacity(PIECE + 4096);
     let row = |out: &mut String, key: &str, value: &str| {
         let _ = writeln!(out, "  {key:<40} {value}");
     };
@@ -199,74 +255,40 @@ pub fn describe(md: &ModelDescription, platforms: &[String]) -> String {
         "Unit",
         "Description",
     ];
-    // Cells borrow from the description where they can: a large model has hundreds
-    // of thousands of rows.
-    let rows: Vec<[Cow<'_, str>; 7]> = md
-        .variables
-        .iter()
-        .map(|v| {
-            // An array's type shows its dimensions: `Float64[3]`, `Int8[n, 2]`.
-            let var_type = if v.is_array() {
-                let dims: Vec<String> = v
-                    .dimensions
-                    .iter()
-                    .map(|d| match d {
-                        Dimension::Fixed(n) => n.to_string(),
-                        Dimension::Variable(i) => md.variables[*i].name.clone(),
-                    })
-                    .collect();
-                Cow::Owned(format!("{}[{}]", v.var_type.as_str(), dims.join(", ")))
-            } else {
-                Cow::Borrowed(v.var_type.as_str())
-            };
-            [
-                Cow::Borrowed(v.name.as_str()),
-                var_type,
-                Cow::Borrowed(v.causality_name()),
-                Cow::Borrowed(v.variability.as_str()),
-                v.start
-                    .as_ref()
-                    .map_or(Cow::Borrowed(""), |s| Cow::Owned(show_value(s))),
-                Cow::Borrowed(v.unit.as_deref().unwrap_or_default()),
-                Cow::Borrowed(v.description.as_deref().unwrap_or_default()),
-            ]
-        })
-        .collect();
-    // Each cell's width in characters, counted once.
-    let cell_widths: Vec<[usize; 7]> = rows
-        .iter()
-        .map(|r| std::array::from_fn(|i| r[i].chars().count()))
-        .collect();
+    // The widths of the columns in characters, in a first pass: a large model has
+    // hundreds of thousands of rows, which are formatted again to be written.
     let mut widths = header.map(str::len);
-    for w in &cell_widths {
-        for (column, &cell) in widths.iter_mut().zip(w) {
-            *column = (*column).max(cell);
+    for v in &md.variables {
+        for (column, cell) in widths.iter_mut().zip(cells(md, v)) {
+            *column = (*column).max(cell.chars().count());
         }
     }
     // Left-aligned columns two spaces apart, the last one unpadded, no trailing space.
-    let line = |out: &mut String, cells: [&str; 7], cell_widths: [usize; 7]| {
+    let line = |out: &mut String, cells: [&str; 7]| {
         let start = out.len();
         out.push_str("  ");
         for (i, cell) in cells.iter().enumerate() {
             out.push_str(cell);
             if i + 1 < cells.len() {
-                push_spaces(out, widths[i] - cell_widths[i] + 2);
+                push_spaces(out, widths[i] - cell.chars().count() + 2);
             }
         }
         let trimmed = out[start..].trim_end().len();
         out.truncate(start + trimmed);
         out.push('\n');
     };
-    out.reserve(rows.len() * (widths.iter().sum::<usize>() + 16));
-    line(&mut out, header, header.map(str::len));
-    for (r, w) in rows.iter().zip(cell_widths) {
-        line(&mut out, std::array::from_fn(|i| r[i].as_ref()), w);
+    line(&mut out, header);
+    for v in &md.variables {
+        let row = cells(md, v);
+        line(&mut out, std::array::from_fn(|i| row[i].as_ref()));
+        pass_on(&mut out, dest)?;
     }
 
     if !md.aliases.is_empty() {
         let _ = writeln!(out, "\nAliases\n");
         for (alias, index) in &md.aliases {
             row(&mut out, alias, &md.variables[*index].name);
+            pass_on(&mut out, dest)?;
         }
     }
 
@@ -284,7 +306,59 @@ pub fn describe(md: &ModelDescription, platforms: &[String]) -> String {
                     .join(", "),
             };
             row(&mut out, name, &deps);
+            pass_on(&mut out, dest)?;
         }
     }
-    out
+    dest.write_all(out.as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A writer that takes `room` bytes, then fails as a closed pipe does.
+    struct ClosesAfter {
+        room: usize,
+        taken: Vec<u8>,
+    }
+
+    impl std::io::Write for ClosesAfter {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            if self.taken.len() + buf.len() > self.room {
+                return Err(std::io::ErrorKind::BrokenPipe.into());
+            }
+            self.taken.extend_from_slice(buf);
+            Ok(buf.len())
+        }
+
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn a_failing_destination_stops_the_listing_with_its_error() {
+        let variables: String = (0..30_000)
+            .map(|i| {
+                format!(
+                    "<ScalarVariable name=\"p{i}\" valueReference=\"{i}\" causality=\"parameter\" variability=\"fixed\"><Real start=\"{i}\"/></ScalarVariable>\n"
+                )
+            })
+            .collect();
+        let xml = format!(
+            "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"Big\" guid=\"{{g}}\">\n<CoSimulation modelIdentifier=\"Big\"/>\n<ModelVariables>\n{variables}</ModelVariables>\n<ModelStructure/>\n</fmiModelDescription>\n"
+        );
+        let md = ModelDescription::parse(std::path::Path::new("big.fmu"), &xml).unwrap();
+        let whole = describe(&md, &[]);
+        assert!(whole.len() > 4 * PIECE, "{} bytes", whole.len());
+        let mut dest = ClosesAfter {
+            room: 2 * PIECE + 100,
+            taken: Vec::new(),
+        };
+        let e = write_description(&md, &[], &mut dest).unwrap_err();
+        assert_eq!(e.kind(), std::io::ErrorKind::BrokenPipe);
+        // What went out before is the start of the listing, in whole pieces.
+        assert!(!dest.taken.is_empty());
+        assert!(whole.as_bytes().starts_with(&dest.taken));
+    }
 }

@@ -86,8 +86,13 @@ struct ChildRun {
 }
 
 pub fn bench(options: &Options) -> Result {
-    if options.rounds == 0 || options.runs == 0 || options.fmpy_runs == 0 {
-        return Err("--rounds, --runs and --fmpy-runs must be at least 1".to_string());
+    if options.rounds > 0 && (options.runs == 0 || options.fmpy_runs == 0) {
+        return Err("--runs and --fmpy-runs must be at least 1".to_string());
+    }
+    if options.rounds == 0 && options.grid_rounds == 0 && options.scale_rounds == 0 {
+        return Err(
+            "--rounds, --grid-rounds and --scale-rounds are all 0: nothing to measure".to_string(),
+        );
     }
     let root = workspace_root();
     let load_before = load_average();
@@ -95,48 +100,9 @@ pub fn bench(options: &Options) -> Result {
     let cosim = build_cosim()?;
     let python = python_venv()?;
 
-    let mut reports = Vec::with_capacity(options.rounds);
-    let mut fmpys = Vec::with_capacity(options.rounds);
-    for round in 1..=options.rounds {
-        eprintln!(
-            "==> round {round}/{}: cosim bench ({} runs)",
-            options.rounds, options.runs
-        );
-        reports.push(json_output(
-            Command::new(&cosim)
-                .args(["bench", "--json", "--runs"])
-                .arg(options.runs.to_string())
-                .current_dir(&root),
-            "cosim bench",
-        )?);
-        eprintln!(
-            "==> round {round}/{}: FMPy loop ({} runs)",
-            options.rounds, options.fmpy_runs
-        );
-        fmpys.push(json_output(
-            Command::new(&python)
-                .arg(root.join("tests").join("python").join("bench_fmpy.py"))
-                .arg("--runs")
-                .arg(options.fmpy_runs.to_string())
-                .arg("--fmu-dir")
-                .arg(root.join("target").join("fmu"))
-                .current_dir(&root),
-            "tests/python/bench_fmpy.py",
-        )?);
+    if options.rounds > 0 {
+        main_rounds(options, &cosim, &python, &root, load_before)?;
     }
-
-    eprintln!("==> cosim run, peak memory ({} runs)", options.cosim_runs);
-    let out_dir = std::env::temp_dir().join(format!("cosim-bench-{}", std::process::id()));
-    let children = (0..options.cosim_runs)
-        .map(|_| cosim_run(&cosim, &root, &out_dir))
-        .collect::<Result<Vec<_>>>();
-    let _ = std::fs::remove_dir_all(&out_dir);
-    let children = children?;
-    let load_after = load_average();
-
-    let figures = Figures::read(&reports, &fmpys)?;
-    check_fmpy_trajectory(&figures)?;
-    print_table(options, &figures, &children, (load_before, load_after));
     // Last, so that a failing sweep cannot take the figures above with it.
     if let Some(grid) = grid_sweeps(&cosim, &root, options.grid_rounds)? {
         print_grid(&grid, load_average());
@@ -150,6 +116,60 @@ pub fn bench(options: &Options) -> Result {
     )? {
         scale::print_scale(&scale, load_average());
     }
+    Ok(())
+}
+
+/// The rounds of `cosim bench` and the FMPy loop, and the peak memory of `cosim
+/// run`: the main table.
+fn main_rounds(
+    options: &Options,
+    cosim: &Path,
+    python: &Path,
+    root: &Path,
+    load_before: Option<f64>,
+) -> Result {
+    let mut reports = Vec::with_capacity(options.rounds);
+    let mut fmpys = Vec::with_capacity(options.rounds);
+    for round in 1..=options.rounds {
+        eprintln!(
+            "==> round {round}/{}: cosim bench ({} runs)",
+            options.rounds, options.runs
+        );
+        reports.push(json_output(
+            Command::new(cosim)
+                .args(["bench", "--json", "--runs"])
+                .arg(options.runs.to_string())
+                .current_dir(root),
+            "cosim bench",
+        )?);
+        eprintln!(
+            "==> round {round}/{}: FMPy loop ({} runs)",
+            options.rounds, options.fmpy_runs
+        );
+        fmpys.push(json_output(
+            Command::new(python)
+                .arg(root.join("tests").join("python").join("bench_fmpy.py"))
+                .arg("--runs")
+                .arg(options.fmpy_runs.to_string())
+                .arg("--fmu-dir")
+                .arg(root.join("target").join("fmu"))
+                .current_dir(root),
+            "tests/python/bench_fmpy.py",
+        )?);
+    }
+
+    eprintln!("==> cosim run, peak memory ({} runs)", options.cosim_runs);
+    let out_dir = std::env::temp_dir().join(format!("cosim-bench-{}", std::process::id()));
+    let children = (0..options.cosim_runs)
+        .map(|_| cosim_run(cosim, root, &out_dir))
+        .collect::<Result<Vec<_>>>();
+    let _ = std::fs::remove_dir_all(&out_dir);
+    let children = children?;
+    let load_after = load_average();
+
+    let figures = Figures::read(&reports, &fmpys)?;
+    check_fmpy_trajectory(&figures)?;
+    print_table(options, &figures, &children, (load_before, load_after));
     Ok(())
 }
 

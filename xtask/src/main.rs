@@ -59,7 +59,8 @@ enum Task {
     /// Build release, package the FMUs, and measure: `cosim bench`, the FMPy loop and
     /// the peak memory of `cosim run`; print every ratio in one table.
     Bench {
-        /// Rounds of `cosim bench` and the FMPy loop, alternating; runs are pooled.
+        /// Rounds of `cosim bench` and the FMPy loop, alternating; runs are pooled (0
+        /// skips them and the memory figure, for the grid or scale benchmark alone).
         #[arg(long, default_value_t = 3)]
         rounds: usize,
         /// Timed runs of each way per `cosim bench`.
