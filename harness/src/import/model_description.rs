@@ -671,6 +671,9 @@ impl<'a> Parser<'a> {
             return self.root(&attrs);
         }
         let parent = self.stack.last().cloned().unwrap_or_default();
+        if self.open_shared(&parent, &attrs)? {
+            return Ok(());
+        }
         if self.fmi3 {
             return self.open3(&parent, attrs);
         }
@@ -708,24 +711,6 @@ impl<'a> Parser<'a> {
                     provides_directional_derivative: attrs.bool("providesDirectionalDerivative")?,
                 });
             }
-            ("fmiModelDescription", "DefaultExperiment") => {
-                self.md.default_experiment = Some(DefaultExperiment {
-                    start_time: attrs.f64("startTime")?,
-                    stop_time: attrs.f64("stopTime")?,
-                    tolerance: attrs.f64("tolerance")?,
-                    step_size: attrs.f64("stepSize")?,
-                });
-            }
-            ("fmiModelDescription", "ModelVariables") => self.seen_model_variables = true,
-            ("UnitDefinitions", "Unit") => {
-                self.md
-                    .unit_definitions
-                    .push(attrs.required("name")?.to_string());
-            }
-            ("LogCategories", "Category") => self.md.log_categories.push(LogCategory {
-                name: attrs.required("name")?.to_string(),
-                description: attrs.string("description"),
-            }),
             ("TypeDefinitions", "SimpleType") => {
                 self.current_simple_type = Some(attrs.required("name")?.to_string());
             }
@@ -766,6 +751,32 @@ impl<'a> Parser<'a> {
             _ => {}
         }
         Ok(())
+    }
+
+    /// The elements both standards write alike; returns whether `attrs` was one.
+    fn open_shared(&mut self, parent: &str, attrs: &Attrs) -> Parsed<bool> {
+        match (parent, &*attrs.element) {
+            ("fmiModelDescription", "DefaultExperiment") => {
+                self.md.default_experiment = Some(DefaultExperiment {
+                    start_time: attrs.f64("startTime")?,
+                    stop_time: attrs.f64("stopTime")?,
+                    tolerance: attrs.f64("tolerance")?,
+                    step_size: attrs.f64("stepSize")?,
+                });
+            }
+            ("fmiModelDescription", "ModelVariables") => self.seen_model_variables = true,
+            ("UnitDefinitions", "Unit") => {
+                self.md
+                    .unit_definitions
+                    .push(attrs.required("name")?.to_string());
+            }
+            ("LogCategories", "Category") => self.md.log_categories.push(LogCategory {
+                name: attrs.required("name")?.to_string(),
+                description: attrs.string("description"),
+            }),
+            _ => return Ok(false),
+        }
+        Ok(true)
     }
 
     fn root(&mut self, attrs: &Attrs) -> Parsed<()> {

@@ -12,9 +12,8 @@
 use std::collections::{HashMap, HashSet};
 
 use super::{
-    Attrs, CoSimulation, DefaultExperiment, Dimension, Failure, Initial, LogCategory,
-    ModelDescription, ModelExchange, Parsed, Parser, ScalarVariable, Unknown, Value, ValueKind,
-    VarType, Variability,
+    Attrs, CoSimulation, Dimension, Failure, Initial, ModelDescription, ModelExchange, Parsed,
+    Parser, ScalarVariable, Unknown, Value, ValueKind, VarType, Variability,
 };
 use fmi3::schema::VarType as T3;
 
@@ -96,24 +95,6 @@ impl<'a> Parser<'a> {
             ("fmiModelDescription", "ScheduledExecution") => {
                 self.md.scheduled_execution = Some(attrs.required("modelIdentifier")?.to_string());
             }
-            ("fmiModelDescription", "DefaultExperiment") => {
-                self.md.default_experiment = Some(DefaultExperiment {
-                    start_time: attrs.f64("startTime")?,
-                    stop_time: attrs.f64("stopTime")?,
-                    tolerance: attrs.f64("tolerance")?,
-                    step_size: attrs.f64("stepSize")?,
-                });
-            }
-            ("fmiModelDescription", "ModelVariables") => self.seen_model_variables = true,
-            ("UnitDefinitions", "Unit") => {
-                self.md
-                    .unit_definitions
-                    .push(attrs.required("name")?.to_string());
-            }
-            ("LogCategories", "Category") => self.md.log_categories.push(LogCategory {
-                name: attrs.required("name")?.to_string(),
-                description: attrs.string("description"),
-            }),
             ("TypeDefinitions", "Float64Type" | "Float32Type") => {
                 if let Some(unit) = attrs.string("unit") {
                     self.simple_type_units
