@@ -233,20 +233,7 @@ pub(crate) fn extract(fmu: &Path, dest: &Path, limits: &Limits) -> Result<Vec<Pa
         let budget = limits
             .max_member_bytes
             .min(limits.max_total_bytes - written_total.min(limits.max_total_bytes));
-        let copied = io::copy(&mut (&mut member).take(budget + 1), &mut out).map_err(|e| {
-            Error::Extract {
-                fmu: fmu.to_owned(),
-                member: name.clone(),
-                source: zip::result::ZipError::Io(e),
-            }
-        })?;
-        if copied > budget {
-            return Err(Error::TooLarge {
-                fmu: fmu.to_owned(),
-                what: format!("member `{name}` (more than its declared size)"),
-                limit: mib(budget),
-            });
-        }
+        let copied = copy_within(fmu, &name, &mut member, &mut out, budget)?;
         out.flush().map_err(|e| Error::io(&target, e))?;
         written_total += copied;
         files.push(relative);
@@ -281,12 +268,25 @@ pub(crate) fn read_member(
         })?;
     let budget = limits.max_member_bytes.min(limits.max_total_bytes);
     let mut bytes = Vec::with_capacity(member.size().min(budget) as usize);
-    let copied =
-        io::copy(&mut (&mut member).take(budget + 1), &mut bytes).map_err(|e| Error::Extract {
-            fmu: fmu.to_owned(),
-            member: name.clone(),
-            source: zip::result::ZipError::Io(e),
-        })?;
+    copy_within(fmu, &name, &mut member, &mut bytes, budget)?;
+    Ok(Some(bytes))
+}
+
+/// Copies the member `name` into `out`, refusing it if it holds more than `budget`
+/// bytes: at most one byte more is read, to detect a lying size header. Returns the
+/// bytes copied.
+fn copy_within(
+    fmu: &Path,
+    name: &str,
+    member: &mut impl Read,
+    out: &mut impl Write,
+    budget: u64,
+) -> Result<u64> {
+    let copied = io::copy(&mut member.take(budget + 1), out).map_err(|e| Error::Extract {
+        fmu: fmu.to_owned(),
+        member: name.to_string(),
+        source: zip::result::ZipError::Io(e),
+    })?;
     if copied > budget {
         return Err(Error::TooLarge {
             fmu: fmu.to_owned(),
@@ -294,7 +294,7 @@ pub(crate) fn read_member(
             limit: mib(budget),
         });
     }
-    Ok(Some(bytes))
+    Ok(copied)
 }
 
 impl CheckedArchive {
