@@ -770,6 +770,21 @@ fn write_log_categories(w: &mut Writer<Vec<u8>>, categories: &[LogCategory]) -> 
     Ok(())
 }
 
+/// The attributes every variable has in both standards, in their order: `name`,
+/// `valueReference` (the row), `description`, `causality`, `variability`, `initial`.
+fn variable_attributes<M>(row: usize, v: &ScalarVariable<M>) -> Attrs {
+    let mut attrs: Attrs = vec![("name", v.name.into()), ("valueReference", row.to_string())];
+    if !v.description.is_empty() {
+        attrs.push(("description", v.description.into()));
+    }
+    attrs.push(("causality", v.causality.as_str().into()));
+    attrs.push(("variability", v.variability.as_str().into()));
+    if let Some(initial) = v.initial {
+        attrs.push(("initial", initial.as_str().into()));
+    }
+    attrs
+}
+
 /// One `<ScalarVariable>` with its type element, preceded by an index comment.
 fn write_variable<M>(
     w: &mut Writer<Vec<u8>>,
@@ -781,15 +796,7 @@ fn write_variable<M>(
         " Index for next variable = {} ",
         row + 1
     ))))?;
-    let mut attrs: Attrs = vec![("name", v.name.into()), ("valueReference", row.to_string())];
-    if !v.description.is_empty() {
-        attrs.push(("description", v.description.into()));
-    }
-    attrs.push(("causality", v.causality.as_str().into()));
-    attrs.push(("variability", v.variability.as_str().into()));
-    if let Some(initial) = v.initial {
-        attrs.push(("initial", initial.as_str().into()));
-    }
+    let attrs = variable_attributes(row, v);
 
     let (element, type_attrs): (&str, Attrs) = match &v.kind {
         Kind::Real(r) => {

@@ -150,15 +150,7 @@ fn write_variable<M>(
     v: &ScalarVariable<M>,
     s: &Structure,
 ) -> io::Result<()> {
-    let mut attrs: Attrs = vec![("name", v.name.into()), ("valueReference", row.to_string())];
-    if !v.description.is_empty() {
-        attrs.push(("description", v.description.into()));
-    }
-    attrs.push(("causality", v.causality.as_str().into()));
-    attrs.push(("variability", v.variability.as_str().into()));
-    if let Some(initial) = v.initial {
-        attrs.push(("initial", initial.as_str().into()));
-    }
+    let mut attrs = variable_attributes(row, v);
     let element = match &v.kind {
         Kind::Real(r) => {
             if let Some(unit) = r.unit {
