@@ -224,6 +224,18 @@ macro_rules! numeric_accessors {
     };
 }
 
+/// Refuses to instantiate from a library one of whose calls returned `fmi3Fatal`.
+fn refuse_after_fatal(library: &Library3, call: &'static str, name: &str) -> Result<(), Error> {
+    if library.is_fatal() {
+        return Err(Error::Instantiate {
+            call,
+            instance: name.to_string(),
+            message: "an earlier call to this FMU returned fmi3Fatal".into(),
+        });
+    }
+    Ok(())
+}
+
 impl Instance3 {
     /// `fmi3InstantiateCoSimulation`. `resource_path` is the native path of the
     /// unpacked `resources` directory, ending in a separator.
@@ -234,45 +246,65 @@ impl Instance3 {
         resource_path: &str,
         logging_on: bool,
     ) -> Result<Instance3, Error> {
+        let call = "fmi3InstantiateCoSimulation";
+        refuse_after_fatal(&library, call, name)?;
+        Self::create(
+            library,
+            [name, token, resource_path],
+            call,
+            None,
+            "it returned NULL without a log message; check that the instantiationToken \
+             in modelDescription.xml matches the binary",
+            // SAFETY: valid NUL-terminated strings and the sink, which outlive the
+            // instance; no required intermediate variables.
+            |library, [name, token, path], environment| unsafe {
+                (library.functions.instantiate_co_simulation)(
+                    name,
+                    token,
+                    path,
+                    false,
+                    logging_on,
+                    false,
+                    false,
+                    std::ptr::null(),
+                    0,
+                    environment,
+                    Some(log_message),
+                    None,
+                )
+            },
+        )
+    }
+
+    /// What both interfaces' instantiation does around the C call: the strings, the
+    /// log sink, the NULL check (with the FMU's last message, or `no_message`) and the
+    /// instance. `instantiate_raw` makes the call with the three strings (`name`,
+    /// `token`, `resource_path`) and the sink as the instance environment.
+    fn create(
+        library: Arc<Library3>,
+        [name, token, resource_path]: [&str; 3],
+        call: &'static str,
+        model_exchange: Option<MeFunctions3>,
+        no_message: &str,
+        instantiate_raw: impl FnOnce(&Library3, [*const c_char; 3], *mut c_void) -> fmi3Instance,
+    ) -> Result<Instance3, Error> {
         let failed = |message: String| Error::Instantiate {
-            call: "fmi3InstantiateCoSimulation",
+            call,
             instance: name.to_string(),
             message,
         };
-        if library.is_fatal() {
-            return Err(failed(
-                "an earlier call to this FMU returned fmi3Fatal".into(),
-            ));
-        }
         let c_name = CString::new(name).map_err(|_| failed("the name contains NUL".into()))?;
         let c_token = CString::new(token).map_err(|_| failed("the token contains NUL".into()))?;
         let c_path =
             CString::new(resource_path).map_err(|_| failed("the path contains NUL".into()))?;
         let sink = Box::new(LogSink::default());
-        // SAFETY: valid NUL-terminated strings and the boxed sink, which live as long
-        // as the returned instance; no required intermediate variables.
-        let instance = unsafe {
-            (library.functions.instantiate_co_simulation)(
-                c_name.as_ptr(),
-                c_token.as_ptr(),
-                c_path.as_ptr(),
-                false,
-                logging_on,
-                false,
-                false,
-                std::ptr::null(),
-                0,
-                &*sink as *const LogSink as *mut c_void,
-                Some(log_message),
-                None,
-            )
-        };
+        let instance = instantiate_raw(
+            &library,
+            [c_name.as_ptr(), c_token.as_ptr(), c_path.as_ptr()],
+            &*sink as *const LogSink as *mut c_void,
+        );
         let Some(instance) = NonNull::new(instance) else {
-            let message = sink.last_since(0).unwrap_or_else(|| {
-                "it returned NULL without a log message; check that the instantiationToken \
-                 in modelDescription.xml matches the binary"
-                    .to_string()
-            });
+            let message = sink.last_since(0).unwrap_or_else(|| no_message.to_string());
             return Err(failed(message));
         };
         Ok(Instance3 {
@@ -283,7 +315,7 @@ impl Instance3 {
             pointers: Vec::new(),
             binaries: Vec::new(),
             sizes: Vec::new(),
-            model_exchange: None,
+            model_exchange,
             sink,
             _c_strings: [c_name, c_token, c_path],
         })
@@ -703,58 +735,38 @@ impl Instance3 {
         token: &str,
         resource_path: &str,
     ) -> Result<Instance3, Error> {
-        let failed = |message: String| Error::Instantiate {
-            call: "fmi3InstantiateModelExchange",
-            instance: name.to_string(),
-            message,
-        };
-        if library.is_fatal() {
-            return Err(failed(
-                "an earlier call to this FMU returned fmi3Fatal".into(),
-            ));
-        }
+        let call = "fmi3InstantiateModelExchange";
+        refuse_after_fatal(&library, call, name)?;
         // SAFETY: FMI 3.0 Model Exchange symbols with the declared signatures, valid
         // while `library` (held by the instance) is loaded.
         let functions = unsafe { MeFunctions3::bind(&library.library) }.map_err(|symbol| {
-            failed(format!(
-                "the FMU declares Model Exchange, but its binary does not export `{symbol}`"
-            ))
+            Error::Instantiate {
+                call,
+                instance: name.to_string(),
+                message: format!(
+                    "the FMU declares Model Exchange, but its binary does not export `{symbol}`"
+                ),
+            }
         })?;
-        let c_name = CString::new(name).map_err(|_| failed("the name contains NUL".into()))?;
-        let c_token = CString::new(token).map_err(|_| failed("the token contains NUL".into()))?;
-        let c_path =
-            CString::new(resource_path).map_err(|_| failed("the path contains NUL".into()))?;
-        let sink = Box::new(LogSink::default());
-        // SAFETY: valid strings and the boxed sink, which outlive the instance.
-        let instance = unsafe {
-            (library.functions.instantiate_model_exchange)(
-                c_name.as_ptr(),
-                c_token.as_ptr(),
-                c_path.as_ptr(),
-                false,
-                false,
-                &*sink as *const LogSink as *mut c_void,
-                Some(log_message),
-            )
-        };
-        let Some(instance) = NonNull::new(instance) else {
-            let message = sink
-                .last_since(0)
-                .unwrap_or_else(|| "it returned NULL without a log message".to_string());
-            return Err(failed(message));
-        };
-        Ok(Instance3 {
+        Self::create(
             library,
-            instance,
-            name: name.to_string(),
-            state: State::Instantiated,
-            pointers: Vec::new(),
-            binaries: Vec::new(),
-            sizes: Vec::new(),
-            model_exchange: Some(functions),
-            sink,
-            _c_strings: [c_name, c_token, c_path],
-        })
+            [name, token, resource_path],
+            call,
+            Some(functions),
+            "it returned NULL without a log message",
+            // SAFETY: valid strings and the sink, which outlive the instance.
+            |library, [name, token, path], environment| unsafe {
+                (library.functions.instantiate_model_exchange)(
+                    name,
+                    token,
+                    path,
+                    false,
+                    false,
+                    environment,
+                    Some(log_message),
+                )
+            },
+        )
     }
 
     /// Runs one Model Exchange call; refused if the instance is for Co-Simulation.
