@@ -219,6 +219,32 @@ fn jacobian(instance: &mut Instance, unknowns: &[u32], knowns: &[u32]) -> Result
 }
 
 /// Eigenvalues by decreasing real part, then decreasing imaginary part.
+/// The initial event iteration of Model Exchange: `update` (one `call`) returns
+/// whether the discrete states need another update and whether the FMU asks to
+/// terminate. More than 1000 updates, or a request to terminate, is the error `fail`
+/// makes.
+fn initial_event_iteration(
+    call: &str,
+    fail: &dyn Fn(String) -> Error,
+    mut update: impl FnMut() -> Result<(bool, bool)>,
+) -> Result<()> {
+    const MAX_UPDATES: usize = 1000;
+    for _ in 0..MAX_UPDATES {
+        let (again, terminate) = update()?;
+        if terminate {
+            return Err(fail(
+                "the FMU asked to terminate during its initial event iteration".to_string(),
+            ));
+        }
+        if !again {
+            return Ok(());
+        }
+    }
+    Err(fail(format!(
+        "the initial event iteration did not settle after {MAX_UPDATES} {call} calls"
+    )))
+}
+
 fn sorted_eigenvalues(a: &DMatrix<f64>) -> Vec<Complex<f64>> {
     if a.nrows() == 0 || a.iter().any(|v| !v.is_finite()) {
         return Vec::new();
@@ -327,26 +353,10 @@ pub fn linearize(path: &Path, at: &[String]) -> Result<Linearization> {
     let mut state_values = vec![0.0; nx];
     let mut notes = Vec::new();
     if interface == Interface::ModelExchange {
-        let mut iterations = 0;
-        loop {
+        initial_event_iteration("fmi2NewDiscreteStates", &fail, || {
             let info = instance.new_discrete_states()?;
-            if info.terminate_simulation {
-                return Err(fail(
-                    "the FMU asked to terminate during its initial event iteration".to_string(),
-                ));
-            }
-            if !info.new_discrete_states_needed {
-                break;
-            }
-            iterations += 1;
-            if iterations >= 1000 {
-                return Err(fail(
-                    "the initial event iteration did not settle after 1000 \
-                     fmi2NewDiscreteStates calls"
-                        .to_string(),
-                ));
-            }
-        }
+            Ok((info.new_discrete_states_needed, info.terminate_simulation))
+        })?;
         instance.enter_continuous_time_mode()?;
         instance.get_continuous_states(&mut state_values)?;
         let mut changed = false;
@@ -487,26 +497,9 @@ fn linearize3(path: &Path, fmu: &Fmu, at: &[String]) -> Result<Linearization> {
         .unwrap_or(0.0);
     instance.enter_initialization_mode(start, None)?;
     instance.exit_initialization_mode()?;
-    let mut iterations = 0;
-    loop {
-        let (again, terminate) = instance.update_discrete_states()?;
-        if terminate {
-            return Err(fail(
-                "the FMU asked to terminate during its initial event iteration".to_string(),
-            ));
-        }
-        if !again {
-            break;
-        }
-        iterations += 1;
-        if iterations >= 1000 {
-            return Err(fail(
-                "the initial event iteration did not settle after 1000 \
-                 fmi3UpdateDiscreteStates calls"
-                    .to_string(),
-            ));
-        }
-    }
+    initial_event_iteration("fmi3UpdateDiscreteStates", &fail, || {
+        instance.update_discrete_states()
+    })?;
     instance.enter_continuous_time_mode()?;
     let nx = state_indices.len();
     let mut x = vec![0.0; nx];
