@@ -63,11 +63,8 @@ fn reference_csv(name: &str) -> Table {
     Table { header, rows }
 }
 
-/// The scenario of one FMU on its own with its DefaultExperiment.
-fn alone(model: &str, fallback_step: f64) -> Scenario {
-    alone_at(fmu2(model), fallback_step)
-}
-
+/// The scenario of the FMU at `path` on its own with its DefaultExperiment (the step
+/// `fallback_step` where it gives none).
 fn alone_at(path: PathBuf, fallback_step: f64) -> Scenario {
     let fmu = Fmu::open(&path).unwrap();
     let de = fmu.model_description().default_experiment.unwrap();
@@ -149,22 +146,24 @@ fn assert_matches(recorder: &MemoryRecorder, instance: &str, reference: &Table) 
     compared
 }
 
-#[test]
-fn every_fmi2_reference_fmu_matches_its_reference_result() {
-    for (model, outputs) in [
-        ("BouncingBall", 2),
-        ("Dahlquist", 1),
-        ("Feedthrough", 6),
-        ("Stair", 1),
-        ("VanDerPol", 2),
-    ] {
-        let (recorder, reason) = run(&alone(model, 0.1));
+/// Runs each of `models` (the FMU at `path_of(model)` and the number of its output
+/// columns) alone with its DefaultExperiment and checks every output against its
+/// reference CSV. Every run completes, except Stair's, which the FMU ends at 9 s with
+/// a `signal` naming how.
+fn assert_reference_results(
+    path_of: impl Fn(&str) -> PathBuf,
+    models: &[(&str, usize)],
+    stair_signal: &str,
+) {
+    for &(model, outputs) in models {
+        let (recorder, reason) = run(&alone_at(path_of(model), 0.1));
         let compared = assert_matches(&recorder, "m", &reference_csv(&format!("{model}_out.csv")));
         assert_eq!(compared, outputs, "{model}: columns compared");
         if model == "Stair" {
             assert!(
-                matches!(&reason, EndReason::EndedByFmu { instance, time_ns, .. }
-                    if instance == "m" && *time_ns == 9_000_000_000),
+                matches!(&reason, EndReason::EndedByFmu { instance, time_ns, signal, .. }
+                    if instance == "m" && *time_ns == 9_000_000_000
+                        && signal.contains(stair_signal)),
                 "{reason:?}"
             );
         } else {
@@ -173,17 +172,37 @@ fn every_fmi2_reference_fmu_matches_its_reference_result() {
     }
 }
 
-#[test]
-fn stair_ends_the_run_at_nine_seconds_with_counter_ten() {
-    let (recorder, reason) = run(&alone("Stair", 0.2));
+/// Stair at 0.2 s steps: the run ends at 9 s, with `counter` at 10, after 46 points,
+/// and the observers are told why.
+fn assert_stair_ends_at_nine_seconds(path: PathBuf) {
+    let (recorder, reason) = run(&alone_at(path, 0.2));
     assert_eq!(recorder.times_ns.last(), Some(&9_000_000_000));
     assert_eq!(
         recorder.column("m.counter").unwrap().last(),
         Some(&&Value::Integer(10))
     );
-    // The observers were told why.
     assert_eq!(recorder.end.as_ref().unwrap().reason, reason);
     assert_eq!(recorder.end.as_ref().unwrap().points, 46);
+}
+
+#[test]
+fn every_fmi2_reference_fmu_matches_its_reference_result() {
+    assert_reference_results(
+        fmu2,
+        &[
+            ("BouncingBall", 2),
+            ("Dahlquist", 1),
+            ("Feedthrough", 6),
+            ("Stair", 1),
+            ("VanDerPol", 2),
+        ],
+        "fmi2Terminated",
+    );
+}
+
+#[test]
+fn stair_ends_the_run_at_nine_seconds_with_counter_ten() {
+    assert_stair_ends_at_nine_seconds(fmu2("Stair"));
 }
 
 /// Two Feedthrough instances, the outputs of `a` into the inputs of `b`, one
@@ -280,41 +299,23 @@ fn dahlquist_into_feedthrough_equals_the_dahlquist_reference() {
 
 #[test]
 fn every_fmi3_reference_fmu_matches_its_reference_result() {
-    for (model, outputs) in [
-        ("BouncingBall", 2),
-        ("Dahlquist", 1),
-        // Every FMI 3.0 type: Float32 (2), Float64 (2), the eight integer types,
-        // Boolean, String, Binary, Enumeration.
-        ("Feedthrough", 16),
-        ("Stair", 1),
-    ] {
-        let scenario = alone_at(fmu3(model), 0.1);
-        let (recorder, reason) = run(&scenario);
-        let compared = assert_matches(&recorder, "m", &reference_csv(&format!("{model}_out.csv")));
-        assert_eq!(compared, outputs, "{model}: columns compared");
-        if model == "Stair" {
-            assert!(
-                matches!(&reason, EndReason::EndedByFmu { instance, time_ns, signal, .. }
-                    if instance == "m" && *time_ns == 9_000_000_000
-                        && signal.contains("terminateSimulation")),
-                "{reason:?}"
-            );
-        } else {
-            assert_eq!(reason, EndReason::Completed, "{model}");
-        }
-    }
+    assert_reference_results(
+        fmu3,
+        &[
+            ("BouncingBall", 2),
+            ("Dahlquist", 1),
+            // Every FMI 3.0 type: Float32 (2), Float64 (2), the eight integer types,
+            // Boolean, String, Binary, Enumeration.
+            ("Feedthrough", 16),
+            ("Stair", 1),
+        ],
+        "terminateSimulation",
+    );
 }
 
 #[test]
 fn fmi3_stair_ends_the_run_at_nine_seconds_with_counter_ten() {
-    let (recorder, reason) = run(&alone_at(fmu3("Stair"), 0.2));
-    assert_eq!(recorder.times_ns.last(), Some(&9_000_000_000));
-    assert_eq!(
-        recorder.column("m.counter").unwrap().last(),
-        Some(&&Value::Integer(10))
-    );
-    assert_eq!(recorder.end.as_ref().unwrap().reason, reason);
-    assert_eq!(recorder.end.as_ref().unwrap().points, 46);
+    assert_stair_ends_at_nine_seconds(fmu3("Stair"));
 }
 
 /// FMI 2.0 Dahlquist's state into an FMI 3.0 Feedthrough's Float64 input.
