@@ -83,6 +83,37 @@ pub type fmi2CallbackLogger = unsafe extern "C" fn(
     fmi2String,
     ...
 );
+/// An `fmi2CallbackLogger` with its five named parameters only: what stable Rust can
+/// define (it cannot define a variadic function), made a logger by [`variadic_logger`].
+pub type fmi2CallbackLoggerNamed =
+    unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String);
+
+/// `logger` as the variadic [`fmi2CallbackLogger`] an FMU calls. On the C calling
+/// conventions of x86-64 and AArch64 the named arguments of a variadic call arrive
+/// where a function with only those parameters reads them, and the variadic ones are
+/// simply not read; on other targets this is not defined.
+#[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+pub fn variadic_logger(logger: fmi2CallbackLoggerNamed) -> fmi2CallbackLogger {
+    // SAFETY: the two types differ only in the variadic tail, which `logger` does not
+    // read; on these targets that is a valid callee of the variadic call (see above).
+    unsafe { std::mem::transmute::<fmi2CallbackLoggerNamed, fmi2CallbackLogger>(logger) }
+}
+
+/// A logger that discards every message, for an importer that must pass one (FMI 2.0
+/// requires it) and has nowhere to show them, such as a benchmark.
+#[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+pub fn discarding_logger() -> fmi2CallbackLogger {
+    unsafe extern "C" fn discard(
+        _: fmi2ComponentEnvironment,
+        _: fmi2String,
+        _: fmi2Status,
+        _: fmi2String,
+        _: fmi2String,
+    ) {
+    }
+    variadic_logger(discard)
+}
+
 /// `fmi2CallbackAllocateMemory`: `calloc`'s signature.
 pub type fmi2CallbackAllocateMemory = unsafe extern "C" fn(usize, usize) -> *mut c_void;
 /// `fmi2CallbackFreeMemory`: `free`'s signature.

@@ -29,7 +29,8 @@ fn through_c_abi(c: &mut Criterion) {
     let guid = std::ffi::CString::new(fmu_export::model_guid::<plant_fmu::InvertedPendulum>())
         .expect("a GUID has no NUL");
     let callbacks = fmi2CallbackFunctions {
-        logger: None,
+        // FMI 2.0 requires a logger (an instantiation without one returns NULL).
+        logger: Some(fmu_export::ffi::discarding_logger()),
         allocate_memory: None,
         free_memory: None,
         step_finished: None,

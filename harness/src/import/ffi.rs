@@ -37,14 +37,9 @@ use crate::error::Error;
 use fmi2::ffi::{
     FMI2_CO_SIMULATION, FMI2_FALSE, FMI2_LAST_SUCCESSFUL_TIME, FMI2_MODEL_EXCHANGE, FMI2_OK,
     FMI2_TERMINATED, FMI2_TRUE, fmi2Boolean as Fmi2Boolean, fmi2CallbackFunctions,
-    fmi2CallbackLogger, fmi2Component as Component, fmi2EventInfo, fmi2FMUstate as FmuState,
-    fmi2Status as Fmi2Status, fmi2Type,
+    fmi2Component as Component, fmi2EventInfo, fmi2FMUstate as FmuState, fmi2Status as Fmi2Status,
+    fmi2Type, variadic_logger,
 };
-
-/// The logger as this crate defines it: the five named parameters of the C
-/// prototype (see the module documentation about the variadic tail).
-type LoggerFn =
-    unsafe extern "C" fn(*mut c_void, *const c_char, Fmi2Status, *const c_char, *const c_char);
 
 unsafe extern "C" {
     fn calloc(count: usize, size: usize) -> *mut c_void;
@@ -446,12 +441,9 @@ impl Instance {
         let c_uri =
             CString::new(resource_uri).map_err(|_| failed("the path contains NUL".into()))?;
         let sink = Box::new(LogSink::default());
-        // SAFETY: the FMU calls the logger as variadic; on the supported C calling
-        // conventions a function with only the five named parameters receives them
-        // alike (see the module documentation).
-        let logger = unsafe { std::mem::transmute::<LoggerFn, fmi2CallbackLogger>(logger) };
         let callbacks = Box::new(fmi2CallbackFunctions {
-            logger: Some(logger),
+            // The FMU calls it as variadic (see the module documentation).
+            logger: Some(variadic_logger(logger)),
             allocate_memory: Some(calloc),
             free_memory: Some(free),
             step_finished: None,

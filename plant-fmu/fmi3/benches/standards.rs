@@ -15,30 +15,9 @@ fn fmi2(c: &mut Criterion) {
     use fmu_export::ffi::{FMI2_OK, fmi2CallbackFunctions};
     let guid = std::ffi::CString::new(fmu_export::model_guid::<plant_fmu::InvertedPendulum>())
         .expect("a GUID has no NUL");
-    // A logger is required by FMI 2.0; this one is never called (no call fails). It
-    // takes the fixed arguments only, which on x86-64 and AArch64 is a valid callee of
-    // a variadic call.
-    unsafe extern "C" fn ignore(
-        _: *mut c_void,
-        _: *const std::ffi::c_char,
-        _: i32,
-        _: *const std::ffi::c_char,
-        _: *const std::ffi::c_char,
-    ) {
-    }
-    type Fixed = unsafe extern "C" fn(
-        *mut c_void,
-        *const std::ffi::c_char,
-        i32,
-        *const std::ffi::c_char,
-        *const std::ffi::c_char,
-    );
-    // SAFETY: as said above.
-    let logger = unsafe {
-        std::mem::transmute::<Fixed, fmu_export::ffi::fmi2CallbackLogger>(ignore as Fixed)
-    };
     let callbacks = fmi2CallbackFunctions {
-        logger: Some(logger),
+        // FMI 2.0 requires a logger; no call here fails, so it is never called.
+        logger: Some(fmu_export::ffi::discarding_logger()),
         allocate_memory: None,
         free_memory: None,
         step_finished: None,
