@@ -513,6 +513,13 @@ fn run_all_tests() -> Result {
     let python = python_venv()?;
     package_fmus()?;
     run(cargo().args(["test", "--workspace"]), "cargo test")?;
+    // Each criterion benchmark once, in its test mode: a benchmark that no longer runs
+    // (say, an instantiation the FMU now refuses) fails here rather than in front of
+    // the next person to measure.
+    run(
+        cargo().args(["test", "--workspace", "--bench", "*"]),
+        "the benchmarks, once each",
+    )?;
     // The Python tests run target/release/cosim.
     build_cosim()?;
     run(
