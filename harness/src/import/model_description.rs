@@ -582,8 +582,9 @@ impl<'a> Parser<'a> {
     }
 
     fn attrs(&self, element: &BytesStart<'_>, at: usize) -> Parsed<Attrs<'a>> {
-        let name = name_of(element.name().as_ref());
-        let name_len = element.name().as_ref().len();
+        let raw_name = element.name();
+        let name = name_of(raw_name.as_ref());
+        let name_len = raw_name.as_ref().len();
         let mut map: Vec<(Name, Cow<'a, str>)> = Vec::with_capacity(8);
         // The values borrow from the document, read through the element's own text.
         match self.in_document(element) {
@@ -623,8 +624,10 @@ impl<'a> Parser<'a> {
             match event {
                 Event::Start(e) => {
                     let attrs = self.attrs(&e, pos)?;
+                    // The element's name, already looked up by `attrs`.
+                    let name = attrs.element.clone();
                     self.open(attrs)?;
-                    self.stack.push(name_of(e.name().as_ref()));
+                    self.stack.push(name);
                 }
                 Event::Empty(e) => {
                     let attrs = self.attrs(&e, pos)?;
