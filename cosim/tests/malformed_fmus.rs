@@ -118,6 +118,22 @@ fn duplicate_members_are_refused() {
     );
 }
 
+/// A copy of the plant without its `modelDescription.xml`, as `dir/name`.
+fn without_model_description(dir: &Path, name: &str) -> PathBuf {
+    copy_with(
+        dir,
+        name,
+        |member, _| {
+            if member == "modelDescription.xml" {
+                Member::Drop
+            } else {
+                Member::Keep
+            }
+        },
+        vec![],
+    )
+}
+
 #[test]
 fn info_reads_the_archive_as_unpacking_does() {
     // The same description and platforms, without extracting anything.
@@ -132,18 +148,7 @@ fn info_reads_the_archive_as_unpacking_does() {
         );
     }
     let dir = tempfile::tempdir().unwrap();
-    let no_description = copy_with(
-        dir.path(),
-        "none.fmu",
-        |name, _| {
-            if name == "modelDescription.xml" {
-                Member::Drop
-            } else {
-                Member::Keep
-            }
-        },
-        vec![],
-    );
+    let no_description = without_model_description(dir.path(), "none.fmu");
     let e = harness::info::info_of(&no_description, &Limits::default()).unwrap_err();
     assert!(e.to_string().contains("modelDescription.xml"), "{e}");
 }
@@ -233,18 +238,7 @@ fn size_and_count_limits() {
 #[test]
 fn missing_model_description() {
     let dir = tempfile::tempdir().unwrap();
-    let path = copy_with(
-        dir.path(),
-        "noxml.fmu",
-        |name, _| {
-            if name == "modelDescription.xml" {
-                Member::Drop
-            } else {
-                Member::Keep
-            }
-        },
-        vec![],
-    );
+    let path = without_model_description(dir.path(), "noxml.fmu");
     let e = open_error(&path);
     assert!(matches!(e, Error::MissingModelDescription { .. }), "{e}");
 }
