@@ -299,22 +299,25 @@ def test_cosim_runs_the_reference_fmu(cosim_run, model):
     assert len(run.times) >= 2, f"{run.csv_path}: {len(run.times)} rows"
 
 
-@pytest.mark.parametrize("model", MODELS)
-def test_cosim_reproduces_the_reference_result(models, cosim_run, model):
-    m = models(model)
-    run = cosim_run(model)
+def assert_reproduces_reference(m, run, where):
+    """Every row time and every output value of `run` as in the reference CSV of `m`."""
     assert len(run.times) == len(m.reference_times), (
-        f"{model}: cosim wrote {len(run.times)} rows (t = {run.times[0]} .. {run.times[-1]}), "
+        f"{where}: cosim wrote {len(run.times)} rows (t = {run.times[0]} .. {run.times[-1]}), "
         f"the reference has {len(m.reference_times)} (t = {m.reference_times[0]} .. {m.reference_times[-1]})"
     )
     for k, (t, t_ref) in enumerate(zip(run.times, m.reference_times)):
-        assert_time_close(t, t_ref, f"{model} row {k}")
+        assert_time_close(t, t_ref, f"{where} row {k}")
     for name in m.outputs:
         got, want = run.columns[name], m.reference[name]
         for k in range(len(want)):
             assert got[k] == want[k], (
-                f"{model}.{name} at row {k} (t = {run.times[k]}): cosim {got[k]!r}, reference {want[k]!r}"
+                f"{where}.{name} at row {k} (t = {run.times[k]}): cosim {got[k]!r}, reference {want[k]!r}"
             )
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_cosim_reproduces_the_reference_result(models, cosim_run, model):
+    assert_reproduces_reference(models(model), cosim_run(model), model)
 
 
 @pytest.mark.parametrize("model", MODELS)
@@ -412,17 +415,7 @@ def assert_same_as_fmpy(model: Model, run: CosimRun, result, where: str) -> int:
 @pytest.mark.parametrize("model", FMI3_MODELS)
 def test_cosim_reproduces_the_fmi3_reference_result(fmi3, model):
     m, run, _ = fmi3(model)
-    assert len(run.times) == len(m.reference_times), (
-        f"FMI 3 {model}: cosim wrote {len(run.times)} rows, the reference has {len(m.reference_times)}"
-    )
-    for k, (t, t_ref) in enumerate(zip(run.times, m.reference_times)):
-        assert_time_close(t, t_ref, f"FMI 3 {model} row {k}")
-    for name in m.outputs:
-        got, want = run.columns[name], m.reference[name]
-        for k in range(len(want)):
-            assert got[k] == want[k], (
-                f"FMI 3 {model}.{name} at row {k} (t = {run.times[k]}): cosim {got[k]!r}, reference {want[k]!r}"
-            )
+    assert_reproduces_reference(m, run, f"FMI 3 {model}")
 
 
 @pytest.mark.parametrize("model", FMI3_MODELS)
