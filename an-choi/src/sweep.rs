@@ -1203,7 +1203,7 @@ impl Default for GridAxes {
 impl GridAxes {
     /// Points per configuration and law.
     pub fn points(&self) -> usize {
-        self.theta0.count * self.theta_dot0.count
+        self.theta0.count.saturating_mul(self.theta_dot0.count)
     }
 }
 
@@ -1279,6 +1279,37 @@ fn grid_jobs(units: &[Unit], axes: &GridAxes, shard: Shard) -> (Vec<usize>, Vec<
     (indices, jobs)
 }
 
+/// The most grid points one process computes and holds: 2^22 (4 194 304, a 2048 x
+/// 2048 grid), a few hundred bytes each. A larger grid is split with `--shard`.
+pub const MAX_GRID_POINTS_PER_PROCESS: usize = 1 << 22;
+
+/// Refuses a grid whose part `shard` would hold more than
+/// [`MAX_GRID_POINTS_PER_PROCESS`] points (every configuration-law pair counted),
+/// suggesting how many shards would do.
+fn check_grid_size(units: usize, axes: &GridAxes, shard: Shard) -> Result<()> {
+    let total =
+        (axes.theta0.count as u128) * (axes.theta_dot0.count as u128) * (units.max(1) as u128);
+    let held = total.div_ceil(shard.count.max(1) as u128);
+    let limit = MAX_GRID_POINTS_PER_PROCESS as u128;
+    if held <= limit {
+        return Ok(());
+    }
+    let parts = total.div_ceil(limit);
+    Err(harness::Error::Argument {
+        option: "--grid",
+        value: format!(
+            "{} x {} x {units} configuration-law pair(s)",
+            axes.theta0.count, axes.theta_dot0.count
+        ),
+        message: format!(
+            "{total} grid points, {held} of them in this process, more than the limit of \
+             {MAX_GRID_POINTS_PER_PROCESS} points per process; split the grid with --shard I/N \
+             into at least {parts} parts (and join them with `cosim merge`)"
+        ),
+    }
+    .into())
+}
+
 /// The 2-D mode: the grid points of `shard`, for every unit.
 pub fn grid(
     engine: &Engine,
@@ -1288,6 +1319,7 @@ pub fn grid(
     progress: &dyn Progress,
 ) -> Result<Vec<Cell>> {
     shard.check()?;
+    check_grid_size(units.len(), axes, shard)?;
     let (indices, jobs) = grid_jobs(units, axes, shard);
     progress.planned(jobs.len() as u64);
     let outcomes = engine.run(&jobs, progress)?;
@@ -1343,6 +1375,9 @@ impl Shard {
             .trim()
             .parse()
             .map_err(|_| bad(&format!("`{n}` is not a whole number")))?;
+        if count == 0 {
+            return Err(bad("N must be at least 1 (`0/1` is the whole sweep)").into());
+        }
         let shard = Shard { index, count };
         shard.check().map_err(|_| {
             bad(&format!(
@@ -1499,7 +1534,7 @@ impl SweepFile {
 
     /// Reads a sweep file; errors name the file.
     pub fn read(path: &Path) -> Result<SweepFile> {
-        let text = std::fs::read_to_string(path).map_err(|e| harness::Error::io(path, e))?;
+        let text = harness::import::read_input_text(path, "a sweep file (JSON)")?;
         let file: SweepFile = serde_json::from_str(&text).map_err(|e| Error::Sweep {
             path: path.to_owned(),
             message: format!("not a sweep file ({e})"),
@@ -1524,10 +1559,7 @@ impl SweepFile {
         } else {
             self.to_json() + "\n"
         };
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(|e| harness::Error::io(dir, e))?;
-        }
-        std::fs::write(path, text).map_err(|e| harness::Error::io(path, e).into())
+        harness::output::OutputFile::write_whole(path, text.as_bytes()).map_err(Into::into)
     }
 
     /// The results as CSV, one row per boundary or grid point.

@@ -1,4 +1,5 @@
-//! `cosim`: run FMI 2.0 Co-Simulation scenarios, log them to MCAP, and inspect FMUs;
+//! `cosim`: run FMI 2.0 and FMI 3.0 Co-Simulation scenarios, log them to MCAP, and
+//! inspect FMUs;
 //! and the An & Choi study's commands (`design`, `sweep`, `merge`, `bench`).
 //!
 //! The binary is the wiring: the general master is the `harness` library, the study
@@ -59,9 +60,10 @@ use harness::scenario::Override;
 use harness::time::format_seconds;
 use harness::{CsvWriter, Error, McapWriter, Observer, Scenario, Simulation, SummaryObserver};
 
-/// Runs FMI 2.0 Co-Simulation FMUs with a fixed communication step and logs to MCAP.
+/// Runs FMI 2.0 and FMI 3.0 Co-Simulation FMUs with a fixed communication step, logs
+/// every exchanged value to MCAP, and inspects and linearizes FMUs.
 #[derive(Debug, Parser)]
-#[command(name = "cosim", version)]
+#[command(name = "cosim", version, disable_help_subcommand = true)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -95,6 +97,11 @@ enum Command {
     Info {
         /// The `.fmu` file.
         fmu: PathBuf,
+    },
+    /// Print the help of `cosim` or of one of its commands (`cosim help run`).
+    Help {
+        /// The command, e.g. `run`.
+        command: Option<String>,
     },
     /// Time the default scenario directly, through the FMUs, and with MCAP logging.
     Bench {
@@ -215,17 +222,25 @@ impl Observer for Progress {
 
     fn record(&mut self, point: &Point<'_>) -> harness::Result<()> {
         if self.bar.is_none() && self.started.elapsed() > Duration::from_millis(500) {
-            let bar = indicatif::ProgressBar::new(self.total);
+            // Hidden until styled and given its first time, so that no frame shows
+            // an empty `t =  s`.
+            let bar = indicatif::ProgressBar::with_draw_target(
+                Some(self.total),
+                indicatif::ProgressDrawTarget::hidden(),
+            );
             if let Ok(style) = indicatif::ProgressStyle::with_template(
                 "{bar:40} {pos}/{len} points, t = {msg} s, {eta} left",
             ) {
                 bar.set_style(style);
             }
+            bar.set_message(format_seconds(point.time_ns));
+            bar.set_position(point.index + 1);
+            bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
             self.bar = Some(bar);
         }
         if let Some(bar) = &self.bar {
-            bar.set_position(point.index + 1);
             bar.set_message(format_seconds(point.time_ns));
+            bar.set_position(point.index + 1);
         }
         Ok(())
     }
@@ -290,22 +305,39 @@ fn handle_stop_signals(stop: &Arc<AtomicBool>, caught: &Arc<AtomicUsize>) {
     }
 }
 
-/// Whether two output paths name the same file (before either exists).
-fn same_file(a: &Path, b: &Path) -> bool {
-    let resolve = |p: &Path| {
-        let absolute = std::path::absolute(p).unwrap_or_else(|_| p.to_owned());
-        let parent = absolute
-            .parent()
-            .and_then(|d| d.canonicalize().ok())
-            .unwrap_or_else(|| absolute.parent().map(Path::to_owned).unwrap_or_default());
-        parent.join(absolute.file_name().unwrap_or_default())
-    };
-    resolve(a) == resolve(b)
+/// The files a scenario reads: its own file (when it has one) and every instance's
+/// FMU, each with the role that names it in messages.
+fn scenario_inputs(scenario: &Scenario, file: Option<&Path>) -> Vec<(String, PathBuf)> {
+    let mut inputs: Vec<(String, PathBuf)> = file
+        .map(|f| ("the scenario".to_string(), f.to_owned()))
+        .into_iter()
+        .collect();
+    for name in scenario.fmus.keys() {
+        if let Some(path) = scenario.fmu_path(name) {
+            inputs.push((format!("the FMU of instance `{name}`"), path));
+        }
+    }
+    inputs
+}
+
+/// Refuses, before anything runs, an output that is one of the run's inputs or another
+/// output (see [`harness::output::check_distinct`]).
+fn check_outputs(outputs: &[(&str, &Path)], inputs: &[(String, PathBuf)]) -> harness::Result<()> {
+    use harness::output::RunFile;
+    let outputs: Vec<RunFile<'_>> = outputs
+        .iter()
+        .map(|&(role, path)| RunFile { role, path })
+        .collect();
+    let inputs: Vec<RunFile<'_>> = inputs
+        .iter()
+        .map(|(role, path)| RunFile { role, path })
+        .collect();
+    harness::output::check_distinct(&outputs, &inputs)
 }
 
 fn run(args: RunArgs) -> Result<RunOutcome> {
     let RunArgs {
-        scenario,
+        scenario: scenario_path,
         out,
         csv,
         encoding,
@@ -317,16 +349,6 @@ fn run(args: RunArgs) -> Result<RunOutcome> {
         resume,
     } = args;
     let encoding = Encoding::parse(&encoding).unwrap_or_default();
-    if let Some(csv) = &csv
-        && same_file(&out, csv)
-    {
-        return Err(Error::Argument {
-            option: "--csv",
-            value: csv.display().to_string(),
-            message: format!("is the same file as --out {}", out.display()),
-        }
-        .into());
-    }
     // From here on SIGINT, SIGTERM and SIGHUP stop the run cleanly, also while the
     // FMUs load: what was unpacked is removed on the way out.
     let stop = Arc::new(AtomicBool::new(false));
@@ -337,8 +359,8 @@ fn run(args: RunArgs) -> Result<RunOutcome> {
             .then(|| caught.load(Ordering::SeqCst) as i32)
     };
     // With --resume, a scenario on the command line must match the saved one.
-    let given = scenario.is_some() || !set.is_empty() || stop_time.is_some() || step.is_some();
-    let mut scenario = match (&scenario, &resume) {
+    let given = scenario_path.is_some() || !set.is_empty() || stop_time.is_some() || step.is_some();
+    let mut scenario = match (&scenario_path, &resume) {
         (Some(path), _) => Scenario::from_file(path)?,
         // --set, --stop-time or --step with --resume apply to the saved scenario,
         // whose FMUs are wherever the saved run found them.
@@ -354,6 +376,14 @@ fn run(args: RunArgs) -> Result<RunOutcome> {
     if let Some(text) = &step {
         scenario.step = parse_time("--step", text)?;
     }
+    let mut inputs = scenario_inputs(&scenario, scenario_path.as_deref());
+    if let Some(file) = &resume {
+        inputs.push(("the state file of --resume".to_string(), file.clone()));
+    }
+    let mut outputs = vec![("--out", out.as_path())];
+    outputs.extend(csv.as_deref().map(|c| ("--csv", c)));
+    outputs.extend(save_state.as_deref().map(|s| ("--save-state", s)));
+    check_outputs(&outputs, &inputs)?;
 
     let (mut simulation, resume_states) = match &resume {
         Some(file) => {
@@ -517,6 +547,37 @@ fn bench(runs: usize, warmup: usize, json: bool) -> Result<()> {
     Ok(())
 }
 
+/// `cosim help [COMMAND]`: what `cosim [COMMAND] --help` prints.
+fn help(command: Option<&str>) -> Result<()> {
+    use clap::CommandFactory as _;
+    let mut cli = Cli::command();
+    let text = match command {
+        None => cli.render_long_help(),
+        Some(name) => {
+            let names: Vec<String> = cli
+                .get_subcommands()
+                .map(|c| c.get_name().to_string())
+                .collect();
+            let Some(sub) = cli.find_subcommand_mut(name) else {
+                return Err(Error::Argument {
+                    option: "help",
+                    value: name.to_string(),
+                    message: format!(
+                        "no such command{}; the commands are {}",
+                        harness::scenario::did_you_mean(name, names.iter().map(String::as_str)),
+                        names.join(", ")
+                    ),
+                }
+                .into());
+            };
+            let mut sub = sub.clone().bin_name(format!("cosim {name}"));
+            sub.render_long_help()
+        }
+    };
+    out!("{text}");
+    Ok(())
+}
+
 fn main() -> ExitCode {
     // A bug must still end in one line, not a backtrace.
     std::panic::set_hook(Box::new(|info| {
@@ -582,6 +643,7 @@ fn main() -> ExitCode {
         Command::Sweep(args) => sweep_cmd::sweep(args).map(|()| None),
         Command::Merge(args) => sweep_cmd::merge(args).map(|()| None),
         Command::Bench { runs, warmup, json } => bench(runs, warmup, json).map(|()| None),
+        Command::Help { command } => help(command.as_deref()).map(|()| None),
     };
     match result {
         Ok(None) => ExitCode::SUCCESS,

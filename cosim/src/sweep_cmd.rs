@@ -116,18 +116,95 @@ impl Progress for Bar {
     }
 }
 
-/// A progress bar on stderr when it is a terminal.
-fn progress_bar() -> Option<Bar> {
-    if !std::io::stderr().is_terminal() {
-        return None;
+/// The sweep's progress as a line on stderr every [`PROGRESS_LINE_EVERY`], for a
+/// stderr that is a file or a pipe (a batch job's log), where a bar would not draw.
+struct Lines {
+    started: Instant,
+    state: std::sync::Mutex<LineState>,
+}
+
+#[derive(Default)]
+struct LineState {
+    planned: u64,
+    done: u64,
+    /// When the last line was printed (seconds after the start).
+    last: f64,
+}
+
+/// How often [`Lines`] reports.
+const PROGRESS_LINE_EVERY: std::time::Duration = std::time::Duration::from_secs(10);
+
+impl Progress for Lines {
+    fn planned(&self, runs: u64) {
+        if let Ok(mut state) = self.state.lock() {
+            state.planned += runs;
+        }
     }
-    let bar = indicatif::ProgressBar::new(0);
-    if let Ok(style) =
-        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {per_sec}, {eta} left")
-    {
-        bar.set_style(style);
+
+    fn done(&self, runs: u64) {
+        let Ok(mut state) = self.state.lock() else {
+            return;
+        };
+        state.done += runs;
+        let elapsed = self.started.elapsed().as_secs_f64();
+        if elapsed - state.last < PROGRESS_LINE_EVERY.as_secs_f64() {
+            return;
+        }
+        state.last = elapsed;
+        let fraction = state.done as f64 / state.planned.max(1) as f64;
+        let left = if fraction > 0.0 {
+            format!(
+                ", about {:.0} s left",
+                elapsed * (1.0 - fraction) / fraction
+            )
+        } else {
+            String::new()
+        };
+        eprintln!(
+            "sweep: {}/{} runs ({:.1} %) after {elapsed:.0} s{left}",
+            state.done,
+            state.planned,
+            100.0 * fraction
+        );
     }
-    Some(Bar(bar))
+}
+
+/// How the sweep reports its progress: a bar when stderr is a terminal, else a line
+/// every ten seconds.
+enum Reporter {
+    Bar(Bar),
+    Lines(Lines),
+}
+
+impl Reporter {
+    fn new() -> Reporter {
+        if !std::io::stderr().is_terminal() {
+            return Reporter::Lines(Lines {
+                started: Instant::now(),
+                state: Default::default(),
+            });
+        }
+        let bar = indicatif::ProgressBar::new(0);
+        if let Ok(style) = indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} runs, {per_sec}, {eta} left",
+        ) {
+            bar.set_style(style);
+        }
+        Reporter::Bar(Bar(bar))
+    }
+
+    fn progress(&self) -> &dyn Progress {
+        match self {
+            Reporter::Bar(bar) => bar,
+            Reporter::Lines(lines) => lines,
+        }
+    }
+
+    fn finish(&self) {
+        if let Reporter::Bar(bar) = self {
+            bar.0.finish_and_clear();
+        }
+    }
 }
 
 /// `cosim sweep`.
@@ -186,6 +263,10 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
         .into());
     }
 
+    if let Some(path) = &out {
+        let inputs = crate::scenario_inputs(&base, args.scenario.as_deref());
+        crate::check_outputs(&[("--out", path)], &inputs)?;
+    }
     let mut settings = Settings::new(base);
     settings.set = args.set.clone();
     settings.early_stop = !args.full_runs;
@@ -193,17 +274,11 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
     let loading = Instant::now();
     let engine = Engine::new(settings, configurations, args.threads)?;
     let spec = SweepSpec::new(&engine, mode, &laws);
-    let bar = progress_bar();
-    let progress: &dyn Progress = match &bar {
-        Some(bar) => bar,
-        None => &(),
-    };
+    let reporter = Reporter::new();
     let started = Instant::now();
-    let file = SweepFile::compute(&engine, spec, shard, progress)?;
+    let file = SweepFile::compute(&engine, spec, shard, reporter.progress())?;
     let elapsed = started.elapsed().as_secs_f64();
-    if let Some(bar) = &bar {
-        bar.0.finish_and_clear();
-    }
+    reporter.finish();
 
     outln!("criterion: {criterion}");
     if shard != Shard::WHOLE {
@@ -275,6 +350,12 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
 
 /// `cosim merge`.
 pub fn merge(args: MergeArgs) -> Result<()> {
+    let inputs: Vec<(String, PathBuf)> = args
+        .parts
+        .iter()
+        .map(|p| ("the part".to_string(), p.clone()))
+        .collect();
+    crate::check_outputs(&[("--out", &args.out)], &inputs)?;
     let parts = args
         .parts
         .iter()

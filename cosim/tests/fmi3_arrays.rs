@@ -9,41 +9,10 @@ mod common;
 
 use common::*;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 /// Builds and packages the fixture into `dir`, returns the `.fmu` path.
 fn array_gain(dir: &Path) -> PathBuf {
-    let fixture = workspace_root().join("cosim/tests/fixtures/array_gain");
-    let include = workspace_root().join("../shared/reference-fmus/include");
-    let so = dir.join("ArrayGain.so");
-    let cc = std::env::var_os("CC").unwrap_or_else(|| "cc".into());
-    let out = Command::new(&cc)
-        .args([
-            "-Wall", "-Wextra", "-Werror", "-shared", "-fPIC", "-O1", "-I",
-        ])
-        .arg(&include)
-        .arg("-o")
-        .arg(&so)
-        .arg(fixture.join("ArrayGain.c"))
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run the C compiler {cc:?}: {e}"));
-    assert!(
-        out.status.success(),
-        "compiling the fixture failed:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let fmu = dir.join("ArrayGain.fmu");
-    let mut zip = zip::ZipWriter::new(std::fs::File::create(&fmu).unwrap());
-    let options = zip::write::SimpleFileOptions::default();
-    for (name, path) in [
-        ("modelDescription.xml", fixture.join("modelDescription.xml")),
-        ("binaries/x86_64-linux/ArrayGain.so", so),
-    ] {
-        zip.start_file(name, options).unwrap();
-        std::io::copy(&mut std::fs::File::open(path).unwrap(), &mut zip).unwrap();
-    }
-    zip.finish().unwrap();
-    fmu
+    array_gain_fmu(dir, str::to_string)
 }
 
 /// Writes a scenario, runs it with `--csv` and `--out` (plus `extra`), returns the

@@ -81,16 +81,19 @@ fn sighup_finishes_the_file_and_exits_129() {
 
 #[test]
 fn a_signal_while_loading_removes_what_was_unpacked() {
-    // The second FMU is a FIFO: opening it blocks until the test writes to it, so
-    // the signal arrives while the first FMU is unpacked and the second loads.
+    // The second FMU carries 400 MB of zeros (compressed to a few hundred kB): the
+    // signal arrives while the first FMU is unpacked and the second still unpacks.
     let dir = tempfile::tempdir().unwrap();
-    let fifo = dir.path().join("blocking.fmu");
-    assert!(
-        Command::new("mkfifo")
-            .arg(&fifo)
-            .status()
-            .unwrap()
-            .success()
+    let heavy = dir.path().join("heavy.fmu");
+    let zeros = || vec![0u8; 200 << 20];
+    rewrite_fmu(
+        &controller(),
+        &heavy,
+        |_, _| Member::Keep,
+        vec![
+            Extra::File("resources/zeros-0.bin", zeros()),
+            Extra::File("resources/zeros-1.bin", zeros()),
+        ],
     );
     let scenario = dir.path().join("s.toml");
     std::fs::write(
@@ -98,7 +101,7 @@ fn a_signal_while_loading_removes_what_was_unpacked() {
         format!(
             "step = 0.02\nstop_time = 1\n[fmus.a]\npath = {:?}\n[fmus.b]\npath = {:?}\n",
             arg(&controller()),
-            arg(&fifo)
+            arg(&heavy)
         ),
     )
     .unwrap();
@@ -107,8 +110,6 @@ fn a_signal_while_loading_removes_what_was_unpacked() {
     let pid = child.id();
     wait_for("the first FMU unpacked", || !unpacked_by(pid).is_empty());
     send(&child, "TERM");
-    // Release the blocked open: the writer closes at once, so the read ends.
-    drop(std::fs::OpenOptions::new().write(true).open(&fifo).unwrap());
     let o = child.wait_with_output().unwrap();
     assert_eq!(o.status.code(), Some(143), "{}", stderr(&o));
     assert!(

@@ -22,6 +22,29 @@ pub enum Error {
         source: std::io::Error,
     },
 
+    /// An input path names something that is not a regular file (a FIFO, a device, a
+    /// directory): refused before it is read, so that nothing blocks on it.
+    #[error("{}: is {kind}, not {expected}", path.display())]
+    NotAFile {
+        /// The path given.
+        path: PathBuf,
+        /// What it is, e.g. "a FIFO (named pipe)".
+        kind: &'static str,
+        /// What was expected, e.g. "an .fmu file".
+        expected: &'static str,
+    },
+
+    /// An output would overwrite an input of the run, or another output.
+    #[error("{output} {}: is the same file as {other}; refusing to overwrite it", path.display())]
+    SameFile {
+        /// The output's option or role, e.g. `--out`.
+        output: String,
+        /// The output path as given.
+        path: PathBuf,
+        /// The other file: its role and path.
+        other: String,
+    },
+
     /// The `.fmu` file is not a readable zip archive.
     #[error("{}: not a zip archive ({source})", fmu.display())]
     NotZip {

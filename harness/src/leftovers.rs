@@ -2,10 +2,8 @@
 //! the run that made it, so that a later run can remove a killed run's leftovers
 //! without ever touching a live run's.
 //!
-//! - Output files are written atomically ([`AtomicFile`]): to
-//!   `.<name>.<pid>.cosim-partial` beside the target, renamed onto the target when
-//!   finished. A reader never sees a half-written file, and runs writing the same
-//!   path never interleave: the last one to finish wins, whole.
+//! - Output files are written under `.<name>.<pid>.cosim-partial` beside their target
+//!   and renamed onto it when finished ([`OutputFile`](crate::output::OutputFile)).
 //! - FMUs unpack into `cosim-fmu-<pid>-*` in the temporary directory
 //!   ([`UNPACK_PREFIX`]).
 //!
@@ -13,17 +11,13 @@
 //! [`remove_stale_partials`] clear what such a run left once its process is gone.
 //! Whether a process exists is read from `/proc` (this master runs on Linux).
 
-use std::fs::File;
-use std::io::{BufWriter, Write};
-use std::path::{Path, PathBuf};
-
-use crate::error::{Error, Result};
+use std::path::Path;
 
 /// The prefix of the directories FMUs are unpacked into, followed by the process id.
 pub const UNPACK_PREFIX: &str = "cosim-fmu-";
 
 /// The suffix of a partial output file.
-const PARTIAL_SUFFIX: &str = ".cosim-partial";
+pub(crate) const PARTIAL_SUFFIX: &str = ".cosim-partial";
 
 /// Whether a process with this id exists.
 pub fn process_alive(pid: u32) -> bool {
@@ -83,126 +77,6 @@ pub fn remove_stale_partials(dir: &Path) -> usize {
     remove_dead(dir, pid_of_partial)
 }
 
-/// The directory of `path` (`.` for a bare file name).
-fn directory_of(path: &Path) -> &Path {
-    match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    }
-}
-
-/// An output file written under a partial name beside its target and renamed onto
-/// the target by [`commit`](Self::commit). Dropped uncommitted, it removes the
-/// partial file and leaves the target as it was.
-#[derive(Debug)]
-pub struct AtomicFile {
-    target: PathBuf,
-    partial: PathBuf,
-    out: Option<BufWriter<File>>,
-}
-
-impl AtomicFile {
-    /// Creates the partial file for `target` (creating the directory if needed, and
-    /// clearing dead runs' partial files there first).
-    pub fn create(target: &Path) -> Result<AtomicFile> {
-        let dir = directory_of(target);
-        // A file where a directory is needed: name it, rather than "File exists".
-        if let Some(file) = dir.ancestors().find(|a| a.exists()).filter(|a| !a.is_dir()) {
-            return Err(Error::io(
-                target,
-                std::io::Error::new(
-                    std::io::ErrorKind::NotADirectory,
-                    format!("{} exists and is not a directory", file.display()),
-                ),
-            ));
-        }
-        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-        if target.is_dir() {
-            return Err(Error::io(
-                target,
-                std::io::Error::new(std::io::ErrorKind::IsADirectory, "is a directory"),
-            ));
-        }
-        remove_stale_partials(dir);
-        let name = target
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let partial = dir.join(format!(".{name}.{}{PARTIAL_SUFFIX}", std::process::id()));
-        let file = File::create(&partial).map_err(|e| Error::io(&partial, e))?;
-        Ok(AtomicFile {
-            target: target.to_owned(),
-            partial,
-            out: Some(BufWriter::new(file)),
-        })
-    }
-
-    /// The target path.
-    pub fn target(&self) -> &Path {
-        &self.target
-    }
-
-    /// The partial file's path.
-    pub fn partial(&self) -> &Path {
-        &self.partial
-    }
-
-    /// Flushes the partial file and renames it onto the target. Once committed, the
-    /// file takes no more writes; committing again does nothing. The rename is what
-    /// makes the file appear whole to every other process; there is no `fsync`, which
-    /// would only matter if the machine lost power and costs milliseconds per file.
-    pub fn commit(&mut self) -> Result<()> {
-        let Some(out) = self.out.take() else {
-            return Ok(());
-        };
-        let file = out
-            .into_inner()
-            .map_err(|e| Error::io(&self.partial, e.into_error()))?;
-        drop(file);
-        std::fs::rename(&self.partial, &self.target).map_err(|e| Error::io(&self.target, e))
-    }
-}
-
-impl Write for AtomicFile {
-    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        match self.out.as_mut() {
-            Some(out) => out.write(buf),
-            None => Err(std::io::Error::other("the file is committed")),
-        }
-    }
-
-    fn write_all(&mut self, buf: &[u8]) -> std::io::Result<()> {
-        match self.out.as_mut() {
-            Some(out) => out.write_all(buf),
-            None => Err(std::io::Error::other("the file is committed")),
-        }
-    }
-
-    fn flush(&mut self) -> std::io::Result<()> {
-        match self.out.as_mut() {
-            Some(out) => out.flush(),
-            None => Ok(()),
-        }
-    }
-}
-
-impl std::io::Seek for AtomicFile {
-    fn seek(&mut self, pos: std::io::SeekFrom) -> std::io::Result<u64> {
-        match self.out.as_mut() {
-            Some(out) => out.seek(pos),
-            None => Err(std::io::Error::other("the file is committed")),
-        }
-    }
-}
-
-impl Drop for AtomicFile {
-    fn drop(&mut self) {
-        if self.out.take().is_some() {
-            let _ = std::fs::remove_file(&self.partial);
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -216,29 +90,6 @@ mod tests {
         assert_eq!(pid_after_prefix("cosim-fmu-abcd", UNPACK_PREFIX), None);
         assert_eq!(pid_of_partial(".run.mcap.77.cosim-partial"), Some(77));
         assert_eq!(pid_of_partial("run.mcap"), None);
-    }
-
-    #[test]
-    fn a_file_appears_whole_or_not_at_all() {
-        let dir = tempfile::tempdir().unwrap();
-        let target = dir.path().join("out.txt");
-        std::fs::write(&target, "old").unwrap();
-        let mut file = AtomicFile::create(&target).unwrap();
-        file.write_all(b"new content").unwrap();
-        assert!(file.partial().is_file());
-        assert_eq!(std::fs::read_to_string(&target).unwrap(), "old");
-        file.commit().unwrap();
-        file.commit().unwrap();
-        assert!(file.write_all(b"more").is_err());
-        drop(file);
-        assert_eq!(std::fs::read_to_string(&target).unwrap(), "new content");
-        // Dropped without a commit: the target keeps its content, nothing is left.
-        let mut file = AtomicFile::create(&target).unwrap();
-        file.write_all(b"abandoned").unwrap();
-        let partial = file.partial().to_owned();
-        drop(file);
-        assert!(!partial.exists());
-        assert_eq!(std::fs::read_to_string(&target).unwrap(), "new content");
     }
 
     #[test]

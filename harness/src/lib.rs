@@ -17,8 +17,10 @@
 //! - [`state_file`]: saving every FMU's state at a point and resuming from it
 //!   (`cosim run --save-state`, `--resume`);
 //! - [`linearize`]: `cosim linearize`, A, B, C, D from directional derivatives;
-//! - [`leftovers`]: output files written atomically, and what a killed run left
-//!   behind, recognized by its process id.
+//! - [`output`]: output files that never destroy what they should not (written
+//!   atomically, devices and FIFOs straight through, links followed, outputs that are
+//!   inputs refused);
+//! - [`leftovers`]: what a killed run left behind, recognized by its process id.
 //!
 //! # Driving the master from code
 //!
@@ -69,6 +71,7 @@ pub mod leftovers;
 pub mod linearize;
 pub mod master;
 pub mod observer;
+pub mod output;
 pub mod scenario;
 pub mod state_file;
 pub mod summary;

@@ -40,6 +40,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::error::{Error, Result};
+use crate::import::model_description::MAX_ARRAY_ELEMENTS_IN_TOTAL;
 use crate::import::{
     Causality, CoSimInstance, Fmu, LogMessage, Status, StepResult, Value, ValueKind,
 };
@@ -373,6 +374,7 @@ impl Simulation {
             .iter()
             .map(|c| (c.from.instance, c.from.variable))
             .collect();
+        let mut total_elements = 0usize;
         for (instance_index, (checked_instance, fmu)) in
             checked.instances.iter().zip(fmus).enumerate()
         {
@@ -392,12 +394,23 @@ impl Simulation {
             let mut elements = BTreeMap::new();
             for (index, v) in model.variables.iter().enumerate() {
                 if v.is_array() {
-                    let shape = model
-                        .shape(index, |p| starts.get(&p).map(|v| (*v).clone()))
-                        .map_err(|message| {
-                            Error::scenario(format!("fmus.{}", checked_instance.name), message)
-                        })?;
-                    elements.insert(index, shape.iter().product::<usize>());
+                    let item = || format!("fmus.{}", checked_instance.name);
+                    let n = model
+                        .elements(index, |p| starts.get(&p).map(|v| (*v).clone()))
+                        .map_err(|message| Error::scenario(item(), message))?;
+                    total_elements += n;
+                    if total_elements > MAX_ARRAY_ELEMENTS_IN_TOTAL {
+                        return Err(Error::scenario(
+                            item(),
+                            format!(
+                                "`{}` brings the array elements of the run to \
+                                 {total_elements}, more than the limit of \
+                                 {MAX_ARRAY_ELEMENTS_IN_TOTAL} in total",
+                                v.name
+                            ),
+                        ));
+                    }
+                    elements.insert(index, n);
                 }
             }
             for (index, value) in &checked_instance.start_values {

@@ -251,7 +251,7 @@ fn improve_serde_message(message: &str) -> String {
 impl Scenario {
     /// Reads a scenario file; relative paths in it resolve against its directory.
     pub fn from_file(path: &Path) -> Result<Scenario> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::import::read_input_text(path, "a scenario file (TOML)")?;
         let base = match path.parent() {
             Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
             _ => PathBuf::from("."),
@@ -307,7 +307,10 @@ impl Scenario {
                     TimeError::NotWholeNanoseconds => " (the master counts whole nanoseconds)",
                     _ => "",
                 };
-                Error::scenario(name, format!("{seconds} s is {e}{hint}"))
+                Error::scenario(
+                    name,
+                    format!("{} s is {e}{hint}", time::display_seconds(seconds)),
+                )
             })
         };
         let step = nanos("step", self.step)?;
@@ -316,13 +319,19 @@ impl Scenario {
         if step <= 0 {
             return Err(Error::scenario(
                 "step",
-                format!("must be greater than 0 (got {} s)", self.step),
+                format!(
+                    "must be greater than 0 (got {} s)",
+                    time::display_seconds(self.step)
+                ),
             ));
         }
         if start < 0 {
             return Err(Error::scenario(
                 "start_time",
-                format!("must not be negative (got {} s)", self.start_time),
+                format!(
+                    "must not be negative (got {} s)",
+                    time::display_seconds(self.start_time)
+                ),
             ));
         }
         if stop < start {
@@ -634,7 +643,8 @@ fn typed_toml_value(value: &toml::Value, var: &ScalarVariable) -> Option<Value> 
 
 /// One TOML scalar as a value of `kind`: floats from floats or exactly representable
 /// integers, integers in their range (UInt64 also from a decimal string, as TOML
-/// integers stop at 2^63 - 1), Binary from a string of hex.
+/// integers stop at 2^63 - 1), Booleans from `true`/`false` or `1`/`0`, Binary from a
+/// string of hex.
 fn typed_toml_scalar(value: &toml::Value, kind: ValueKind) -> Option<Value> {
     let exact_f64 = |i: i64| {
         let f = i as f64;
@@ -663,6 +673,9 @@ fn typed_toml_scalar(value: &toml::Value, kind: ValueKind) -> Option<Value> {
             Value::parse_kind(kind, s)?
         }
         (ValueKind::Boolean, toml::Value::Boolean(b)) => Value::Boolean(*b),
+        // The one rule for Boolean text, as `--set` and input files read it: `true`
+        // and `false`, or `1` and `0`.
+        (ValueKind::Boolean, toml::Value::Integer(i @ (0 | 1))) => Value::Boolean(*i == 1),
         (ValueKind::String, toml::Value::String(s)) => Value::String(s.clone()),
         (ValueKind::Binary, toml::Value::String(s)) => {
             Value::Binary(crate::import::parse_hex(s.trim())?)

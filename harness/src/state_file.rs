@@ -185,23 +185,22 @@ impl StateFile {
         text
     }
 
-    /// Writes the file (its directory is created), via a temporary file and a rename,
-    /// so a failed write never leaves half a state file under the name.
+    /// Writes the file (its directory is created) as an
+    /// [`OutputFile`](crate::output::OutputFile): via a partial file and a rename, so a
+    /// failed write never leaves half a state file under the name.
     pub fn write(&self, path: &Path) -> Result<()> {
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-        }
-        let mut partial = path.as_os_str().to_owned();
-        partial.push(".partial");
-        let partial = PathBuf::from(partial);
-        std::fs::write(&partial, self.to_json()).map_err(|e| Error::io(&partial, e))?;
-        std::fs::rename(&partial, path).map_err(|e| Error::io(path, e))
+        crate::output::OutputFile::write_whole(path, self.to_json().as_bytes())
     }
 
     /// Reads and checks a state file; see the [module documentation](self) for what
     /// is checked.
     pub fn read(path: &Path) -> Result<StateFile> {
-        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        let mut bytes = Vec::new();
+        std::io::Read::read_to_end(
+            &mut crate::import::open_input(path, "a state file")?,
+            &mut bytes,
+        )
+        .map_err(|e| Error::io(path, e))?;
         StateFile::parse(&bytes).map_err(|message| Error::StateFile {
             path: path.to_owned(),
             message,

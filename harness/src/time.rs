@@ -114,6 +114,18 @@ pub fn to_seconds(nanos: u64) -> f64 {
     nanos as f64 / NANOS_PER_SECOND as f64
 }
 
+/// A number of seconds as given (an `f64` from a file or an argument), for messages:
+/// the shortest text that reads back as the same number, in exponent form when it is
+/// very large or very small (`1e300`, not three hundred digits).
+pub fn display_seconds(seconds: f64) -> String {
+    let magnitude = seconds.abs();
+    if seconds.is_finite() && magnitude != 0.0 && !(1e-6..1e16).contains(&magnitude) {
+        format!("{seconds:e}")
+    } else {
+        seconds.to_string()
+    }
+}
+
 /// Formats nanoseconds as the exact decimal number of seconds: `"0.02"`, `"10"`.
 pub fn format_seconds(nanos: u64) -> String {
     let whole = nanos / NANOS_PER_SECOND;
@@ -129,6 +141,16 @@ pub fn format_seconds(nanos: u64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn seconds_for_messages_stay_short() {
+        assert_eq!(display_seconds(1e300), "1e300");
+        assert_eq!(display_seconds(-2.5e-12), "-2.5e-12");
+        assert_eq!(display_seconds(0.02), "0.02");
+        assert_eq!(display_seconds(10.0), "10");
+        assert_eq!(display_seconds(0.0), "0");
+        assert_eq!(display_seconds(f64::NAN), "NaN");
+    }
 
     #[test]
     fn parses_exact_decimals() {

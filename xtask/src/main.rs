@@ -433,7 +433,31 @@ fn run_cosim(args: &[String]) -> Result {
         "run",
     ]);
     cmd.args(args);
-    run(&mut cmd, "cosim run")
+    run(&mut cmd, "cosim run")?;
+    if let Some(mcap) = mcap_written_by(args) {
+        eprintln!(
+            "==> open {mcap} in Foxglove (app.foxglove.dev or the desktop app: Open local file), \
+             with the layout foxglove/cosim-layout.json (README: Looking at a run in Foxglove)"
+        );
+    }
+    Ok(())
+}
+
+/// The MCAP file `cosim run ARGS` writes: `--out FILE`, else `out/run.mcap`; `None`
+/// with `--no-mcap`.
+fn mcap_written_by(args: &[String]) -> Option<String> {
+    let mut out = "out/run.mcap".to_string();
+    let mut words = args.iter();
+    while let Some(word) = words.next() {
+        if word == "--no-mcap" {
+            return None;
+        } else if word == "--out" {
+            out = words.next()?.clone();
+        } else if let Some(path) = word.strip_prefix("--out=") {
+            out = path.to_string();
+        }
+    }
+    Some(out)
 }
 
 /// `crosscheck-files ROOT FMU...` of the study crate, in release.
@@ -478,7 +502,8 @@ fn python_venv() -> Result<PathBuf> {
                 "-m",
                 "pip",
                 "install",
-                "--quiet",
+                // Not --quiet: the first install downloads and builds for minutes, and
+                // pip's lines are the only sign of life.
                 "--disable-pip-version-check",
                 "-r",
             ])

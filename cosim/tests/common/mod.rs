@@ -292,3 +292,39 @@ pub fn entries(dir: &Path, prefix: &str) -> Vec<PathBuf> {
         .map(|e| e.path())
         .collect()
 }
+
+/// Compiles the C fixture `tests/fixtures/array_gain` (an FMI 3.0 FMU with arrays)
+/// against the standard's headers and packages it into `dir` with its
+/// modelDescription.xml passed through `edit`; returns the `.fmu` path.
+pub fn array_gain_fmu(dir: &Path, edit: impl Fn(&str) -> String) -> PathBuf {
+    let fixture = workspace_root().join("cosim/tests/fixtures/array_gain");
+    let include = workspace_root().join("../shared/reference-fmus/include");
+    let so = dir.join("ArrayGain.so");
+    let cc = std::env::var_os("CC").unwrap_or_else(|| "cc".into());
+    let out = Command::new(&cc)
+        .args([
+            "-Wall", "-Wextra", "-Werror", "-shared", "-fPIC", "-O1", "-I",
+        ])
+        .arg(&include)
+        .arg("-o")
+        .arg(&so)
+        .arg(fixture.join("ArrayGain.c"))
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run the C compiler {cc:?}: {e}"));
+    assert!(
+        out.status.success(),
+        "compiling the fixture failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let xml = std::fs::read_to_string(fixture.join("modelDescription.xml")).unwrap();
+    let fmu = dir.join("ArrayGain.fmu");
+    let mut zip = zip::ZipWriter::new(std::fs::File::create(&fmu).unwrap());
+    let options = zip::write::SimpleFileOptions::default();
+    zip.start_file("modelDescription.xml", options).unwrap();
+    zip.write_all(edit(&xml).as_bytes()).unwrap();
+    zip.start_file("binaries/x86_64-linux/ArrayGain.so", options)
+        .unwrap();
+    std::io::copy(&mut std::fs::File::open(so).unwrap(), &mut zip).unwrap();
+    zip.finish().unwrap();
+    fmu
+}

@@ -100,19 +100,88 @@ pub(crate) struct CheckedArchive {
     members: Vec<(usize, String, PathBuf, bool)>,
 }
 
+/// What an existing path that is not a regular file is, for messages.
+fn describe_file_type(file_type: fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if file_type.is_fifo() {
+            return "a FIFO (named pipe)";
+        } else if file_type.is_char_device() {
+            return "a character device";
+        } else if file_type.is_block_device() {
+            return "a block device";
+        } else if file_type.is_socket() {
+            return "a socket";
+        }
+    }
+    if file_type.is_dir() {
+        "a directory"
+    } else {
+        "not a regular file"
+    }
+}
+
+/// Opens an input file for reading, refusing at once anything that is not a regular
+/// file: a FIFO (whose open would block until someone writes to it), a device, a
+/// directory, each named in the error (`expected`: "an .fmu file", say). The open
+/// itself does not block: it is non-blocking, and the type is read from the opened
+/// file, so nothing can be swapped in between.
+pub fn open_input(path: &Path, expected: &'static str) -> Result<File> {
+    let mut options = OpenOptions::new();
+    options.read(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        options.custom_flags(libc::O_NONBLOCK);
+    }
+    let file = options.open(path).map_err(|e| Error::io(path, e))?;
+    let file_type = file.metadata().map_err(|e| Error::io(path, e))?.file_type();
+    if !file_type.is_file() {
+        return Err(Error::NotAFile {
+            path: path.to_owned(),
+            kind: describe_file_type(file_type),
+            expected,
+        });
+    }
+    // Reads of a regular file never block; clearing the flag keeps it a plain file.
+    #[cfg(unix)]
+    {
+        use std::os::fd::AsRawFd;
+        // SAFETY: fcntl on a file descriptor this function owns; no memory is passed.
+        unsafe {
+            let flags = libc::fcntl(file.as_raw_fd(), libc::F_GETFL);
+            if flags >= 0 {
+                libc::fcntl(file.as_raw_fd(), libc::F_SETFL, flags & !libc::O_NONBLOCK);
+            }
+        }
+    }
+    Ok(file)
+}
+
+/// Reads an input file as UTF-8 text, refusing what is not a regular file as
+/// [`open_input`] does.
+pub fn read_input_text(path: &Path, expected: &'static str) -> Result<String> {
+    let mut text = String::new();
+    open_input(path, expected)?
+        .read_to_string(&mut text)
+        .map_err(|e| Error::io(path, e))?;
+    Ok(text)
+}
+
 /// Opens the archive at `fmu` and checks it without writing anything: a file, not a
 /// directory; within the size and member limits; no duplicate names; every member a
 /// safe relative path, not a link, not encrypted, within its size limits.
 pub(crate) fn open_checked(fmu: &Path, limits: &Limits) -> Result<CheckedArchive> {
-    let file = File::open(fmu).map_err(|e| Error::io(fmu, e))?;
-    let metadata = file.metadata().map_err(|e| Error::io(fmu, e))?;
-    if metadata.is_dir() {
+    if fmu.is_dir() {
         return Err(Error::Unsupported {
             fmu: fmu.to_owned(),
             reason: "is a directory, not an .fmu file (a zip archive); an unpacked FMU must be zipped again"
                 .to_string(),
         });
     }
+    let file = open_input(fmu, "an .fmu file (a zip archive)")?;
+    let metadata = file.metadata().map_err(|e| Error::io(fmu, e))?;
     let archive_len = metadata.len();
     if archive_len > limits.max_archive_bytes {
         return Err(Error::TooLarge {

@@ -61,7 +61,7 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-pub use archive::Limits;
+pub use archive::{Limits, open_input, read_input_text};
 pub use cosim_instance::{CoSimInstance, StepResult};
 pub use ffi::{EventInfo, Instance, InterfaceType};
 pub use ffi3::{Instance3, StepEnd};

@@ -181,6 +181,16 @@ pub struct Unknown {
     pub dependencies: Option<Vec<usize>>,
 }
 
+/// The most elements one FMI 3.0 array variable may have: 2^22 (4 194 304, a
+/// 2048 x 2048 matrix), far above the arrays FMUs exchange, far below what would
+/// exhaust the machine (the master holds a few copies of each, at 32 bytes per
+/// element).
+pub const MAX_ARRAY_ELEMENTS: usize = 1 << 22;
+
+/// The most array elements all the instances of one run may have together: 2^23
+/// (8 388 608).
+pub const MAX_ARRAY_ELEMENTS_IN_TOTAL: usize = 1 << 23;
+
 /// A parsed FMI 2.0 or FMI 3.0 `modelDescription.xml`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelDescription {
@@ -255,6 +265,35 @@ impl ModelDescription {
     /// Whether it is an FMI 3.0 description.
     pub fn is_fmi3(&self) -> bool {
         self.fmi_version.starts_with('3')
+    }
+
+    /// The number of elements of the array variable `index` (its [`shape`](Self::shape)
+    /// multiplied out), refused above [`MAX_ARRAY_ELEMENTS`] with a message naming the
+    /// variable, its sizes and the limit: a size from a file or an argument never
+    /// becomes an allocation the machine cannot make.
+    pub fn elements(
+        &self,
+        index: usize,
+        value_of: impl Fn(usize) -> Option<Value>,
+    ) -> std::result::Result<usize, String> {
+        let shape = self.shape(index, value_of)?;
+        let count = shape
+            .iter()
+            .try_fold(1usize, |n, &d| n.checked_mul(d))
+            .filter(|&n| n <= MAX_ARRAY_ELEMENTS);
+        count.ok_or_else(|| {
+            let sizes: Vec<String> = shape.iter().map(usize::to_string).collect();
+            format!(
+                "`{}` would have {} elements ({}), more than the limit of {MAX_ARRAY_ELEMENTS} \
+                 elements per array variable",
+                self.variables[index].name,
+                shape
+                    .iter()
+                    .try_fold(1u128, |n, &d| n.checked_mul(d as u128))
+                    .map_or_else(|| "too many".to_string(), |n| n.to_string()),
+                sizes.join(" x ")
+            )
+        })
     }
 
     /// The element counts of each dimension of variable `index` (empty for a

@@ -13,24 +13,27 @@ use std::path::{Path, PathBuf};
 use super::{Observer, Point, RunEnd, RunSetup, push_hex, push_json_value};
 use crate::error::{Error, Result};
 use crate::import::Value;
-use crate::leftovers::AtomicFile;
+use crate::output::OutputFile;
 use crate::time::format_seconds;
 
 /// Writes a run as CSV. [`Observer::finish`] flushes and, for a file made by
-/// [`create`](Self::create), renames it into place.
-pub struct CsvWriter<W: Write = AtomicFile> {
+/// [`create`](Self::create), puts it in place once it holds a point.
+pub struct CsvWriter<W: Write = OutputFile> {
     path: PathBuf,
     out: W,
     line: Vec<u8>,
-    complete: fn(&mut W) -> Result<()>,
+    /// What finishing does with the output, told whether a point was recorded.
+    complete: fn(&mut W, bool) -> Result<()>,
+    recorded: bool,
 }
 
-impl CsvWriter<AtomicFile> {
-    /// Writes `path` atomically ([`AtomicFile`]): the file appears, whole, when the
-    /// run finishes; its directory is created if needed.
+impl CsvWriter<OutputFile> {
+    /// Writes `path` as an [`OutputFile`]: the file appears, whole, when the run
+    /// finishes (a run that fails before its first point leaves an existing file as it
+    /// was, see [`OutputFile::complete`]); its directory is created if needed.
     pub fn create(path: &Path) -> Result<Self> {
-        let mut writer = CsvWriter::new(AtomicFile::create(path)?, path);
-        writer.complete = AtomicFile::commit;
+        let mut writer = CsvWriter::new(OutputFile::create(path)?, path);
+        writer.complete = OutputFile::complete;
         Ok(writer)
     }
 }
@@ -42,7 +45,8 @@ impl<W: Write> CsvWriter<W> {
             path: name.to_owned(),
             out,
             line: Vec::with_capacity(256),
-            complete: |_| Ok(()),
+            complete: |_, _| Ok(()),
+            recorded: false,
         }
     }
 
@@ -101,6 +105,7 @@ impl<W: Write> Observer for CsvWriter<W> {
     }
 
     fn record(&mut self, point: &Point<'_>) -> Result<()> {
+        self.recorded = true;
         self.line
             .extend_from_slice(format_seconds(point.time_ns).as_bytes());
         for value in point.values.iter().flatten() {
@@ -117,6 +122,6 @@ impl<W: Write> Observer for CsvWriter<W> {
 
     fn finish(&mut self, _end: &RunEnd) -> Result<()> {
         self.out.flush().map_err(|e| Error::io(&self.path, e))?;
-        (self.complete)(&mut self.out)
+        (self.complete)(&mut self.out, self.recorded)
     }
 }

@@ -27,7 +27,7 @@ use serde_json::{Map, Value as Json, json};
 use super::{LogEntry, Observer, Point, RunEnd, RunSetup, push_json_value};
 use crate::error::{Error, Result};
 use crate::import::{Dimension, ModelDescription, ScalarVariable, Status, Value, ValueKind};
-use crate::leftovers::AtomicFile;
+use crate::output::OutputFile;
 
 /// How the instances' messages are encoded (`cosim run --encoding`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -463,10 +463,13 @@ struct Channel {
 /// Call [`finish`](Self::finish) (the master does, through [`Observer::finish`]) to
 /// write the summary section and see any error; dropping an unfinished writer
 /// finishes it as a backstop and ignores errors.
-pub struct McapWriter<W: Write + Seek = AtomicFile> {
+pub struct McapWriter<W: Write + Seek = OutputFile> {
     path: PathBuf,
-    /// What finishing does to the finished writer: renames a file into place.
-    complete: fn(&mut W) -> Result<()>,
+    /// What finishing does to the finished writer, told whether a point was
+    /// recorded: puts a file in place, or abandons it.
+    complete: fn(&mut W, bool) -> Result<()>,
+    /// Whether a point has been recorded.
+    recorded: bool,
     writer: Option<mcap::Writer<W>>,
     finished: Option<W>,
     channels: Vec<Channel>,
@@ -476,18 +479,24 @@ pub struct McapWriter<W: Write + Seek = AtomicFile> {
     encoding: Encoding,
 }
 
-impl McapWriter<AtomicFile> {
-    /// Writes `path` atomically ([`AtomicFile`]): the file appears, whole, when the
+impl McapWriter<OutputFile> {
+    /// Writes `path` as an [`OutputFile`]: the file appears, whole, when the
     /// writer is finished (also after a failed run, with the points up to the
-    /// failure); its directory is created if needed. JSON messages.
+    /// failure; a run that failed before its first point leaves an existing file
+    /// as it was, see [`OutputFile::complete`]); its directory is created if needed.
+    /// JSON messages.
     pub fn create(path: &Path) -> Result<Self> {
         McapWriter::create_with(path, Encoding::Json)
     }
 
     /// [`create`](Self::create) with the instances' messages in `encoding`.
     pub fn create_with(path: &Path, encoding: Encoding) -> Result<Self> {
-        let mut writer = McapWriter::with_encoding(AtomicFile::create(path)?, path, encoding)?;
-        writer.complete = AtomicFile::commit;
+        let file = OutputFile::create(path)?;
+        // A device or FIFO cannot seek: the chunks are then assembled in memory and
+        // written whole, the same bytes.
+        let seeking = file.is_seekable();
+        let mut writer = McapWriter::with_options(file, path, encoding, seeking)?;
+        writer.complete = OutputFile::complete;
         Ok(writer)
     }
 }
@@ -500,11 +509,19 @@ impl<W: Write + Seek> McapWriter<W> {
 
     /// [`new`](Self::new) with the instances' messages in `encoding`.
     pub fn with_encoding(out: W, name: &Path, encoding: Encoding) -> Result<Self> {
+        McapWriter::with_options(out, name, encoding, true)
+    }
+
+    /// [`with_encoding`](Self::with_encoding), seeking `out` or not: an `out` that
+    /// cannot seek must answer only `SeekFrom::Current(0)`, as a device or FIFO
+    /// [`OutputFile`] does.
+    pub fn with_options(out: W, name: &Path, encoding: Encoding, seeking: bool) -> Result<Self> {
         let writer = mcap::WriteOptions::new()
             .compression(encoding.compression())
             .compression_level(MCAP_ZSTD_LEVEL)
             .compression_threads(0)
             .library(MCAP_LIBRARY)
+            .disable_seeking(!seeking)
             .create(out)
             .map_err(|source| Error::Mcap {
                 path: name.to_owned(),
@@ -512,7 +529,8 @@ impl<W: Write + Seek> McapWriter<W> {
             })?;
         Ok(McapWriter {
             path: name.to_owned(),
-            complete: |_| Ok(()),
+            complete: |_, _| Ok(()),
+            recorded: false,
             writer: Some(writer),
             finished: None,
             channels: Vec::new(),
@@ -546,7 +564,7 @@ impl<W: Write + Seek> McapWriter<W> {
         writer.finish().map_err(|e| self.mcap_error(e))?;
         let mut out = writer.into_inner();
         out.flush().map_err(|e| Error::io(&self.path, e))?;
-        let completed = (self.complete)(&mut out);
+        let completed = (self.complete)(&mut out, self.recorded);
         self.finished = Some(out);
         completed
     }
@@ -651,6 +669,7 @@ impl<W: Write + Seek> Observer for McapWriter<W> {
     }
 
     fn record(&mut self, point: &Point<'_>) -> Result<()> {
+        self.recorded = true;
         let mut buffer = std::mem::take(&mut self.buffer);
         for (channel, values) in self.channels.iter().zip(point.values) {
             buffer.clear();
