@@ -574,3 +574,31 @@ fn the_progress_bars_first_frame_shows_a_time() {
     assert!(text.contains(" points, t = "), "no bar drawn: {text}");
     assert!(!text.contains("t =  s"), "{text}");
 }
+
+#[test]
+fn a_long_sweep_reports_progress_when_stderr_is_a_pipe() {
+    // About 13 s in this debug build: a line every 10 s.
+    let dir = tempfile::tempdir().unwrap();
+    let o = cosim(&[
+        "sweep",
+        "--grid",
+        "--law",
+        "nonlinear",
+        "--theta0",
+        "0:1.6:100",
+        "--theta-dot0",
+        "-8:8:100",
+        "--threads",
+        "2",
+        "--out",
+        arg(&dir.path().join("g.csv")),
+    ]);
+    ok(&o);
+    let lines: Vec<String> = stderr(&o)
+        .lines()
+        .filter(|l| l.starts_with("sweep: "))
+        .map(str::to_string)
+        .collect();
+    assert!(!lines.is_empty(), "no progress line: {}", stderr(&o));
+    assert!(lines[0].contains("/10000 runs ("), "{lines:?}");
+}

@@ -555,3 +555,23 @@ fn run_all_tests() -> Result {
         "Python tests",
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_run_names_the_mcap_it_wrote() {
+        let args = |a: &[&str]| a.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        assert_eq!(mcap_written_by(&[]).as_deref(), Some("out/run.mcap"));
+        assert_eq!(
+            mcap_written_by(&args(&["s.toml", "--out", "x.mcap"])).as_deref(),
+            Some("x.mcap")
+        );
+        assert_eq!(
+            mcap_written_by(&args(&["--out=y.mcap", "--csv", "y.csv"])).as_deref(),
+            Some("y.mcap")
+        );
+        assert_eq!(mcap_written_by(&args(&["--no-mcap"])), None);
+    }
+}
