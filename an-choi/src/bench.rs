@@ -597,8 +597,8 @@ fn timed_mcap_run(
 #[derive(Default)]
 struct Capture {
     setup: Option<RunSetup>,
-    points: Vec<(u64, u64, Vec<Vec<Value>>)>,
-    logs: Vec<(u64, String, LogMessage)>,
+    points: Vec<(u64, i64, Vec<Vec<Value>>)>,
+    logs: Vec<(i64, String, LogMessage)>,
 }
 
 impl Observer for Capture {
@@ -951,7 +951,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchReport> {
 
     Ok(BenchReport {
         points: grid.steps + 1,
-        stop_time_s: to_seconds(grid.stop_ns()),
+        stop_time_s: to_seconds(grid.stop_ns),
         step_s: to_seconds(grid.step_ns),
         warmup: options.warmup,
         direct: Timing::of(&direct),

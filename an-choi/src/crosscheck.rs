@@ -41,7 +41,7 @@ pub struct Table {
     /// The signal names (variable names), without `time`.
     pub names: Vec<String>,
     /// Times of the rows, ns.
-    pub times_ns: Vec<u64>,
+    pub times_ns: Vec<i64>,
     /// One row per time, one value per name.
     pub rows: Vec<Vec<f64>>,
 }
@@ -49,7 +49,7 @@ pub struct Table {
 impl Table {
     /// A table sampled from functions of time (seconds), one row per point of `grid`.
     pub fn sample(grid: &TimeGrid, signals: &[(&str, &dyn Fn(f64) -> f64)]) -> Table {
-        let times_ns: Vec<u64> = (0..=grid.steps).map(|k| grid.time_ns(k)).collect();
+        let times_ns: Vec<i64> = (0..=grid.steps).map(|k| grid.time_ns(k)).collect();
         let rows = times_ns
             .iter()
             .map(|&t| signals.iter().map(|(_, f)| f(to_seconds(t))).collect())
@@ -98,7 +98,7 @@ pub fn ref_opt(grid: &TimeGrid, rel_tol: f64) -> String {
     format!(
         "StartTime, {}\nStopTime, {}\nStepSize, {}\nRelTol, {}\n",
         literal(to_seconds(grid.start_ns)),
-        literal(to_seconds(grid.stop_ns())),
+        literal(to_seconds(grid.stop_ns)),
         literal(to_seconds(grid.step_ns)),
         literal(rel_tol),
     )
@@ -116,7 +116,7 @@ pub fn reference_run(path: &Path, grid: &TimeGrid, inputs: &Table) -> Result<Tab
     };
     let fmu = Fmu::open(path)?;
     let md = fmu.model_description_arc();
-    let expected: Vec<u64> = (0..=grid.steps).map(|k| grid.time_ns(k)).collect();
+    let expected: Vec<i64> = (0..=grid.steps).map(|k| grid.time_ns(k)).collect();
     if inputs.times_ns != expected {
         return Err(
             bad("the input table must have one row per communication point".to_string()).into(),
@@ -165,7 +165,7 @@ pub fn reference_run(path: &Path, grid: &TimeGrid, inputs: &Table) -> Result<Tab
         rows.push(row);
         Ok(())
     };
-    instance.setup_experiment(to_seconds(grid.start_ns), Some(to_seconds(grid.stop_ns())))?;
+    instance.setup_experiment(to_seconds(grid.start_ns), Some(to_seconds(grid.stop_ns)))?;
     instance.enter_initialization_mode()?;
     set_inputs(&mut instance, 0)?;
     instance.exit_initialization_mode()?;
@@ -190,11 +190,7 @@ mod tests {
 
     #[test]
     fn csv_follows_the_rules() {
-        let grid = TimeGrid {
-            start_ns: 0,
-            step_ns: 20_000_000,
-            steps: 2,
-        };
+        let grid = TimeGrid::regular(0, 20_000_000, 2);
         let table = Table::sample(&grid, &[("u", &|t| t * 10.0), ("y", &|_| 1e-7)]);
         assert_eq!(
             table.to_csv(),

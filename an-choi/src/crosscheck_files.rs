@@ -40,11 +40,7 @@ struct Case {
 }
 
 /// 5 s at the FMUs' 20 ms default step.
-const GRID: TimeGrid = TimeGrid {
-    start_ns: 0,
-    step_ns: 20_000_000,
-    steps: 250,
-};
+const GRID: TimeGrid = TimeGrid::regular(0, 20_000_000, 250);
 
 fn plant_case() -> Case {
     let voltage = |t: f64| 1.5 * (PI * t).sin();

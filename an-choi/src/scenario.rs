@@ -85,7 +85,8 @@ mod tests {
             TimeGrid {
                 start_ns: 0,
                 step_ns: 20_000_000,
-                steps: 500
+                steps: 500,
+                stop_ns: 10_000_000_000
             }
         );
     }

@@ -29,7 +29,7 @@ pub enum Settling {
     NeverOutside,
     /// The last recorded point with `|theta|` above the band, in ns; the pendulum
     /// stayed inside the band from the next point to the end.
-    At(u64),
+    At(i64),
     /// `|theta|` was above the band at the last recorded point.
     NotSettled,
 }
@@ -74,7 +74,7 @@ pub struct PendulumSummary {
 #[derive(Debug, Clone, Default)]
 pub struct PendulumSummaryObserver {
     summary: Option<PendulumSummary>,
-    last_outside: Option<u64>,
+    last_outside: Option<i64>,
     last_inside: bool,
 }
 
@@ -260,11 +260,7 @@ mod tests {
 <CoSimulation modelIdentifier="M"/><ModelVariables>{xml_variables}</ModelVariables></fmiModelDescription>"#
         );
         let md = ModelDescription::parse(Path::new("m.fmu"), &xml).unwrap();
-        let grid = TimeGrid {
-            start_ns: 0,
-            step_ns: 1_000_000_000,
-            steps: 3,
-        };
+        let grid = TimeGrid::regular(0, 1_000_000_000, 3);
         RunSetup::for_instance("m", md, grid)
     }
 
@@ -273,7 +269,7 @@ mod tests {
             let values = vec![row.iter().map(|&x| Value::Real(x)).collect::<Vec<_>>()];
             let point = Point {
                 index: k as u64,
-                time_ns: k as u64 * 1_000_000_000,
+                time_ns: k as i64 * 1_000_000_000,
                 values: &values,
             };
             observer.record(&point).unwrap();

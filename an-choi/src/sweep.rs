@@ -426,10 +426,10 @@ pub struct CriterionObserver {
     early_stop: EarlyStop,
     theta: (usize, usize),
     z: (usize, usize),
-    window_start_ns: u64,
-    stop_ns: u64,
-    last_ns: Option<u64>,
-    failure: Option<(Verdict, u64)>,
+    window_start_ns: i64,
+    stop_ns: i64,
+    last_ns: Option<i64>,
+    failure: Option<(Verdict, i64)>,
     end: Option<harness::observer::RunEnd>,
 }
 
@@ -527,8 +527,8 @@ impl Observer for CriterionObserver {
     fn start(&mut self, setup: &RunSetup) -> harness::Result<()> {
         self.theta = Self::find(setup, "theta")?;
         self.z = Self::find(setup, "z")?;
-        self.stop_ns = setup.grid.stop_ns();
-        let window_ns = (self.criterion.window * NANOS_PER_SECOND as f64).round() as u64;
+        self.stop_ns = setup.grid.stop_ns;
+        let window_ns = (self.criterion.window * NANOS_PER_SECOND as f64).round() as i64;
         self.window_start_ns = self.stop_ns.saturating_sub(window_ns);
         self.last_ns = None;
         self.failure = None;
@@ -1854,11 +1854,7 @@ mod tests {
     fn judge(points: &[(f64, f64)]) -> Outcome {
         let model =
             harness::import::ModelDescription::parse(Path::new("p.fmu"), PLANT_XML).unwrap();
-        let grid = harness::scenario::TimeGrid {
-            start_ns: 0,
-            step_ns: NANOS_PER_SECOND,
-            steps: 10,
-        };
+        let grid = harness::scenario::TimeGrid::regular(0, NANOS_PER_SECOND as i64, 10);
         let setup = RunSetup::for_instance(PLANT, model, grid);
         let mut observer = CriterionObserver::new(Criterion::ISSUE);
         observer.start(&setup).unwrap();
@@ -1866,7 +1862,7 @@ mod tests {
             let values = vec![vec![Value::Real(theta), Value::Real(z)]];
             let point = Point {
                 index: k as u64,
-                time_ns: k as u64 * NANOS_PER_SECOND,
+                time_ns: k as i64 * NANOS_PER_SECOND as i64,
                 values: &values,
             };
             observer.record(&point).unwrap();

@@ -268,7 +268,7 @@ fn parse_time(option: &'static str, text: &str) -> harness::Result<f64> {
 /// How `cosim run` ended, for the exit status.
 struct RunOutcome {
     /// The signal that stopped the run, and the time of the last point written.
-    stopped_by: Option<(i32, Option<u64>)>,
+    stopped_by: Option<(i32, Option<i64>)>,
 }
 
 /// The signals that stop `cosim run` cleanly: the next step is not taken, the

@@ -347,7 +347,7 @@ to = "plant.u"
         .unwrap();
     drop(mcap);
     assert_eq!(end.points, 3);
-    let steps: Vec<u64> = memory
+    let steps: Vec<i64> = memory
         .logs
         .iter()
         .filter(|(_, who, m)| who == "plant" && m.message.contains("fmi2DoStep"))
@@ -355,7 +355,7 @@ to = "plant.u"
         .collect();
     assert_eq!(
         steps,
-        [0, STEP_NS],
+        [0, STEP_NS as i64],
         "each step's messages carry the step's start time"
     );
     assert!(
@@ -366,7 +366,7 @@ to = "plant.u"
     let log = &read_mcap(&path).topics["/log"];
     assert_eq!(log.len(), memory.logs.len());
     for (m, (t, who, message)) in log.iter().zip(&memory.logs) {
-        assert_eq!(m.log_time, *t);
+        assert_eq!(m.log_time as i64, *t);
         assert_eq!(m.json["name"], who.as_str());
         assert_eq!(m.json["message"], message.message.as_str());
         assert_eq!(m.json["file"], message.category.as_str());

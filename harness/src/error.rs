@@ -172,7 +172,7 @@ pub enum Error {
         /// The returned status.
         status: Status,
         /// The communication point at which it happened, if during the run.
-        time_ns: Option<u64>,
+        time_ns: Option<i64>,
         /// The FMU's own log message for the failure, or a hint.
         message: String,
     },
@@ -187,7 +187,7 @@ pub enum Error {
         /// The value (NaN or ±inf).
         value: f64,
         /// The communication point.
-        time_ns: u64,
+        time_ns: i64,
     },
 
     /// The scenario file is not valid TOML, or has the wrong shape.
@@ -282,7 +282,7 @@ fn with_causes(error: &dyn std::error::Error) -> String {
 }
 
 /// Renders `" at t = 1.24 s"` for a communication point, or nothing.
-fn at_time(time_ns: Option<u64>) -> String {
+fn at_time(time_ns: Option<i64>) -> String {
     match time_ns {
         Some(ns) => format!(" at t = {} s", crate::time::format_seconds(ns)),
         None => String::new(),

@@ -102,7 +102,7 @@ struct EndedBy {
     /// Its index in the instances.
     instance: usize,
     /// Its last successful time, ns.
-    time_ns: u64,
+    time_ns: i64,
     /// Its message.
     message: String,
     /// How it asked, for [`EndReason::EndedByFmu`].
@@ -226,7 +226,7 @@ pub struct Simulation {
     /// Communication points completed (exchanged, and recorded if there were
     /// observers), and the time of the last one.
     points: u64,
-    last_point_ns: Option<u64>,
+    last_point_ns: Option<i64>,
     logs: Vec<LogMessage>,
     stop: Option<Arc<AtomicBool>>,
     phase: Phase,
@@ -238,7 +238,7 @@ pub struct Simulation {
     ended: Option<EndedBy>,
     /// The time of the current point when it is off the grid: an ending FMU's last
     /// successful time.
-    off_grid_ns: Option<u64>,
+    off_grid_ns: Option<i64>,
 }
 
 impl std::fmt::Debug for Simulation {
@@ -252,7 +252,7 @@ impl std::fmt::Debug for Simulation {
 
 #[cold]
 #[inline(never)]
-fn at_time(error: Error, time_ns: u64) -> Error {
+fn at_time(error: Error, time_ns: i64) -> Error {
     match error {
         Error::Fmi {
             instance,
@@ -596,7 +596,7 @@ impl Simulation {
     /// each.
     fn initialize(&mut self) -> Result<()> {
         let start = to_seconds(self.grid.start_ns);
-        let stop = to_seconds(self.grid.stop_ns());
+        let stop = to_seconds(self.grid.stop_ns);
         for (i, slave) in self.slaves.iter().enumerate() {
             // After a reset the instances are there already.
             if self.instances.len() == i {
@@ -739,7 +739,7 @@ impl Simulation {
 
     /// The current communication time `t_k`, ns (or, at the last point of a run an
     /// FMU ended, that FMU's last successful time).
-    pub fn time_ns(&self) -> u64 {
+    pub fn time_ns(&self) -> i64 {
         match self.off_grid_ns {
             None => self.grid.time_ns(self.k),
             Some(t) => t,
@@ -766,7 +766,7 @@ impl Simulation {
     /// Checking that there are none is on the path of every point; the passing is
     /// not.
     #[inline]
-    fn forward_logs(&mut self, observers: &mut [&mut dyn Observer], time_ns: u64) -> Result<()> {
+    fn forward_logs(&mut self, observers: &mut [&mut dyn Observer], time_ns: i64) -> Result<()> {
         if self.instances.iter().any(CoSimInstance::has_log) {
             self.forward_waiting_logs(observers, time_ns)
         } else {
@@ -778,7 +778,7 @@ impl Simulation {
     fn forward_waiting_logs(
         &mut self,
         observers: &mut [&mut dyn Observer],
-        time_ns: u64,
+        time_ns: i64,
     ) -> Result<()> {
         for (instance, setup) in self.instances.iter().zip(&self.setup.instances) {
             self.logs.clear();
@@ -947,7 +947,7 @@ impl Simulation {
             Phase::Running => {}
             Phase::Ended => return Err(Error::Ended),
         }
-        if self.last_point_ns == Some(self.grid.stop_ns())
+        if self.last_point_ns == Some(self.grid.stop_ns)
             || self.ended.as_ref().is_some_and(|e| !e.point_pending)
         {
             // The last point is done; only `finish` remains.
@@ -1151,15 +1151,15 @@ fn ended_by_fmu(
     last_successful_time: Option<f64>,
     message: String,
     index: usize,
-    t_k: u64,
-    step_ns: u64,
+    t_k: i64,
+    step_ns: i64,
 ) -> EndedBy {
     let t_next = t_k + step_ns;
     let time_ns = match last_successful_time {
         Some(t) if t.is_finite() => {
             let ns = (t * crate::time::NANOS_PER_SECOND as f64).round();
             // Within a microsecond of a grid point is that point.
-            let ns = ns.clamp(t_k as f64, t_next as f64) as u64;
+            let ns = ns.clamp(t_k as f64, t_next as f64) as i64;
             if t_next - ns < 1_000 {
                 t_next
             } else if ns - t_k < 1_000 {
@@ -1186,7 +1186,7 @@ fn read_batches<I: ScalarBatches>(
     instance: &mut I,
     slave: &mut Slave,
     record: &mut [Value],
-    time_ns: u64,
+    time_ns: i64,
 ) -> Result<()> {
     let r = &mut slave.reads;
     instance.reals(&r.reals.vrs, &mut r.reals.buffer)?;
@@ -1286,7 +1286,7 @@ fn check_finite(
     names: &[String],
     slot: usize,
     value: &Value,
-    time_ns: u64,
+    time_ns: i64,
 ) -> Result<()> {
     let bad = match value {
         Value::Array(items) => items
@@ -1312,7 +1312,7 @@ fn read_source(
     slaves: &[Slave],
     values: &mut [Vec<Value>],
     e: &Exchange,
-    time_ns: u64,
+    time_ns: i64,
 ) -> Result<()> {
     read_output(&mut instances[e.from], &slaves[e.from], values, e, time_ns)
 }
@@ -1325,7 +1325,7 @@ fn non_finite(
     slave: &Slave,
     slot: usize,
     value: f64,
-    time_ns: u64,
+    time_ns: i64,
 ) -> Error {
     Error::NonFinite {
         instance: source.name().to_string(),
@@ -1341,7 +1341,7 @@ fn read_output(
     slave: &Slave,
     values: &mut [Vec<Value>],
     e: &Exchange,
-    time_ns: u64,
+    time_ns: i64,
 ) -> Result<()> {
     let vr = [e.from_vr];
     let value = match (e.kind, e.array) {
@@ -1386,7 +1386,7 @@ fn exchange_one(
     slaves: &[Slave],
     values: &mut [Vec<Value>],
     e: &Exchange,
-    time_ns: u64,
+    time_ns: i64,
 ) -> Result<()> {
     read_output(&mut instances[e.from], &slaves[e.from], values, e, time_ns)?;
     let target = &mut instances[e.to];

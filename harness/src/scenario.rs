@@ -4,7 +4,7 @@
 //! # Format
 //!
 //! ```toml
-//! start_time = 0.0          # optional, seconds, default 0
+//! start_time = 0.0          # optional, seconds, default 0 (may be negative)
 //! step = 0.1                # communication step, seconds (whole nanoseconds)
 //! stop_time = 10.0          # seconds; a whole number of steps after start_time
 //! study = "an-choi"         # optional: a study whose own summary lines apply
@@ -134,27 +134,45 @@ impl Override {
     }
 }
 
-/// The time grid: communication point `k` is at `start_ns + k * step_ns`, for
-/// `k = 0..=steps`.
+/// The time grid: communication point `k` is at `start_ns + k * step_ns` for
+/// `k < steps`, and the last point, `k = steps`, at `stop_ns`: one step after the one
+/// before, or less when a run's span is not a whole number of steps and its FMUs accept
+/// a shorter last step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TimeGrid {
-    /// Start time, ns.
-    pub start_ns: u64,
-    /// Communication step, ns.
-    pub step_ns: u64,
+    /// Start time, ns (negative times are allowed).
+    pub start_ns: i64,
+    /// Communication step, ns (> 0).
+    pub step_ns: i64,
     /// Number of steps; there are `steps + 1` communication points.
     pub steps: u64,
+    /// Time of the last point, ns.
+    pub stop_ns: i64,
 }
 
 impl TimeGrid {
-    /// Time of communication point `k`, ns.
-    pub fn time_ns(&self, k: u64) -> u64 {
-        self.start_ns + k * self.step_ns
+    /// The grid of `steps` whole steps from `start_ns`.
+    pub const fn regular(start_ns: i64, step_ns: i64, steps: u64) -> TimeGrid {
+        TimeGrid {
+            start_ns,
+            step_ns,
+            steps,
+            stop_ns: start_ns + steps as i64 * step_ns,
+        }
     }
 
-    /// Stop time, ns.
-    pub fn stop_ns(&self) -> u64 {
-        self.time_ns(self.steps)
+    /// Time of communication point `k`, ns.
+    pub fn time_ns(&self, k: u64) -> i64 {
+        if k >= self.steps {
+            self.stop_ns
+        } else {
+            self.start_ns + k as i64 * self.step_ns
+        }
+    }
+
+    /// Whether the last step is shorter than the others.
+    pub fn last_step_shortened(&self) -> bool {
+        self.steps > 0 && self.stop_ns - self.time_ns(self.steps - 1) < self.step_ns
     }
 }
 
@@ -325,15 +343,6 @@ impl Scenario {
                 ),
             ));
         }
-        if start < 0 {
-            return Err(Error::scenario(
-                "start_time",
-                format!(
-                    "must not be negative (got {} s)",
-                    time::display_seconds(self.start_time)
-                ),
-            ));
-        }
         if stop < start {
             return Err(Error::scenario(
                 "stop_time",
@@ -349,17 +358,23 @@ impl Scenario {
                 "stop_time",
                 format!(
                     "stop_time - start_time = {} s is not a whole number of steps of {} s",
-                    time::format_seconds(span as u64),
+                    time::format_seconds(span as i64),
                     self.step
                 ),
             ));
         }
-        // Both fit u64: `parse_seconds` bounds magnitudes by u64::MAX.
-        Ok(TimeGrid {
-            start_ns: start as u64,
-            step_ns: step as u64,
-            steps: (span / step) as u64,
-        })
+        // Each fits i64: `parse_seconds` bounds magnitudes by i64::MAX; a span that
+        // does not fit is refused.
+        let steps = u64::try_from(span / step).map_err(|_| {
+            Error::scenario("stop_time", "the span from start_time is out of range")
+        })?;
+        if i64::try_from(span).is_err() {
+            return Err(Error::scenario(
+                "stop_time",
+                "the span from start_time is out of range",
+            ));
+        }
+        Ok(TimeGrid::regular(start as i64, step as i64, steps))
     }
 
     /// Checks the scenario against the model descriptions of its instances (in the

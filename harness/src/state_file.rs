@@ -90,7 +90,7 @@ pub struct SavedStates {
     /// The communication point `k`.
     pub point: u64,
     /// `t_k`, ns.
-    pub time_ns: u64,
+    pub time_ns: i64,
     /// Per instance, in the scenario's order.
     pub instances: Vec<InstanceState>,
 }
@@ -121,7 +121,7 @@ struct JsonFile {
     version: u32,
     harness_version: String,
     point: u64,
-    time_ns: u64,
+    time_ns: i64,
     scenario: String,
     instances: Vec<JsonInstance>,
     checksum: String,
@@ -300,9 +300,9 @@ pub fn point_at(grid: &TimeGrid, text: &str) -> Result<u64> {
     let (start, step, stop) = (
         i128::from(grid.start_ns),
         i128::from(grid.step_ns),
-        i128::from(grid.stop_ns()),
+        i128::from(grid.stop_ns),
     );
-    let seconds = |ns: i128| crate::time::format_seconds(ns.max(0) as u64);
+    let seconds = |ns: i128| crate::time::format_seconds(ns as i64);
     if ns < start || ns > stop {
         return Err(bad(format!(
             "not within the run ({} s to {} s)",
@@ -561,11 +561,7 @@ mod tests {
     }
 
     fn grid() -> TimeGrid {
-        TimeGrid {
-            start_ns: 0,
-            step_ns: 20_000_000,
-            steps: 500,
-        }
+        TimeGrid::regular(0, 20_000_000, 500)
     }
 
     #[test]

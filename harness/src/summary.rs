@@ -35,9 +35,9 @@ pub struct Summary {
     /// Recorded points.
     pub points: u64,
     /// Time of the first and of the last recorded point, ns.
-    pub first_time_ns: Option<u64>,
+    pub first_time_ns: Option<i64>,
     /// Time of the last recorded point, ns.
-    pub last_time_ns: Option<u64>,
+    pub last_time_ns: Option<i64>,
     /// Why the run ended, once it has.
     pub end: Option<EndReason>,
     /// Whether the outputs are the connected ones (`false`: a scenario without
@@ -211,11 +211,7 @@ mod tests {
 <CoSimulation modelIdentifier="M"/><ModelVariables>{xml_variables}</ModelVariables></fmiModelDescription>"#
         );
         let md = ModelDescription::parse(Path::new("m.fmu"), &xml).unwrap();
-        let grid = TimeGrid {
-            start_ns: 0,
-            step_ns: 1_000_000_000,
-            steps: 3,
-        };
+        let grid = TimeGrid::regular(0, 1_000_000_000, 3);
         RunSetup {
             connections,
             ..RunSetup::for_instance("m", md, grid)
@@ -227,7 +223,7 @@ mod tests {
             let values = vec![row.iter().map(|&x| Value::Real(x)).collect::<Vec<_>>()];
             let point = Point {
                 index: k as u64,
-                time_ns: k as u64 * 1_000_000_000,
+                time_ns: k as i64 * 1_000_000_000,
                 values: &values,
             };
             observer.record(&point).unwrap();

@@ -89,7 +89,7 @@ pub fn parse_seconds(text: &str) -> Result<i128, TimeError> {
     for _ in 0..power {
         value = value.checked_mul(10).ok_or(TimeError::OutOfRange)?;
     }
-    if value > i128::from(u64::MAX) {
+    if value > i128::from(i64::MAX) {
         return Err(TimeError::OutOfRange);
     }
     Ok(if negative { -value } else { value })
@@ -109,9 +109,18 @@ pub fn seconds_to_nanos(seconds: f64) -> Result<i128, TimeError> {
 }
 
 /// The `f64` number of seconds nearest to `nanos` nanoseconds (exact below 2^53 ns,
-/// about 104 days).
-pub fn to_seconds(nanos: u64) -> f64 {
+/// about 104 days, either side of zero).
+pub fn to_seconds(nanos: i64) -> f64 {
     nanos as f64 / NANOS_PER_SECOND as f64
+}
+
+/// The nearest whole number of nanoseconds to `seconds` (a time read from a data file,
+/// such as `0.30000000000000004`, that need not be a whole number of nanoseconds), or
+/// `None` when it is not finite or out of the counter's range.
+pub fn nearest_nanos(seconds: f64) -> Option<i64> {
+    let ns = (seconds * NANOS_PER_SECOND as f64).round();
+    // i64::MAX as f64 rounds up to 2^63, which is already out of range.
+    (ns.is_finite() && ns >= i64::MIN as f64 && ns < i64::MAX as f64).then_some(ns as i64)
 }
 
 /// A number of seconds as given (an `f64` from a file or an argument), for messages:
@@ -126,15 +135,18 @@ pub fn display_seconds(seconds: f64) -> String {
     }
 }
 
-/// Formats nanoseconds as the exact decimal number of seconds: `"0.02"`, `"10"`.
-pub fn format_seconds(nanos: u64) -> String {
-    let whole = nanos / NANOS_PER_SECOND;
-    let frac = nanos % NANOS_PER_SECOND;
+/// Formats nanoseconds as the exact decimal number of seconds: `"0.02"`, `"10"`,
+/// `"-1.5"`.
+pub fn format_seconds(nanos: i64) -> String {
+    let sign = if nanos < 0 { "-" } else { "" };
+    let magnitude = nanos.unsigned_abs();
+    let whole = magnitude / NANOS_PER_SECOND;
+    let frac = magnitude % NANOS_PER_SECOND;
     if frac == 0 {
-        whole.to_string()
+        format!("{sign}{whole}")
     } else {
         let frac = format!("{frac:09}");
-        format!("{whole}.{}", frac.trim_end_matches('0'))
+        format!("{sign}{whole}.{}", frac.trim_end_matches('0'))
     }
 }
 
@@ -198,6 +210,12 @@ mod tests {
         assert_eq!(to_seconds(62 * 20_000_000), 1.24);
         assert_eq!(to_seconds(500 * 20_000_000), 10.0);
         assert_eq!(format_seconds(20_000_000), "0.02");
+        assert_eq!(format_seconds(-1_500_000_000), "-1.5");
+        assert_eq!(format_seconds(-3_000_000_000), "-3");
+        assert_eq!(nearest_nanos(0.1 + 0.2), Some(300_000_000));
+        assert_eq!(nearest_nanos(-0.25), Some(-250_000_000));
+        assert_eq!(nearest_nanos(1e300), None);
+        assert_eq!(nearest_nanos(f64::NAN), None);
         assert_eq!(format_seconds(10_000_000_000), "10");
         assert_eq!(format_seconds(1), "0.000000001");
     }

@@ -37,15 +37,7 @@ fn model() -> ModelDescription {
 fn setup() -> RunSetup {
     let md = model();
     // Every variable but the structural parameter, as the master records them.
-    let mut setup = RunSetup::for_instance(
-        "a",
-        md,
-        TimeGrid {
-            start_ns: 0,
-            step_ns: 500_000_000,
-            steps: 1,
-        },
-    );
+    let mut setup = RunSetup::for_instance("a", md, TimeGrid::regular(0, 500_000_000, 1));
     setup.instances[0].recorded = (1..8).collect();
     setup
 }

@@ -448,7 +448,9 @@ struct Channel {
 ///   or with [`Encoding::Protobuf`] message encoding `protobuf` and a
 ///   `FileDescriptorSet` schema ([`instance_protobuf_schema`]); one message per
 ///   communication point holding every input and output by name,
-///   `log_time = publish_time = t_k` in ns and `sequence = k`;
+///   `log_time = publish_time = t_k` in ns (for a run that starts before 0, the time
+///   since the start, with the metadata key `log_time_origin` saying so) and
+///   `sequence = k`;
 /// - `/log`, schema `foxglove.Log` ([`FOXGLOVE_LOG_SCHEMA`]): FMU log messages, with
 ///   the instance as `name` and the FMI log category as `file` (JSON in either
 ///   encoding: the log is a handful of messages);
@@ -477,6 +479,9 @@ pub struct McapWriter<W: Write + Seek = OutputFile> {
     log_sequence: u32,
     buffer: Vec<u8>,
     encoding: Encoding,
+    /// The simulation time of MCAP time 0: 0, or a negative start time (MCAP times
+    /// are unsigned).
+    time_origin_ns: i64,
 }
 
 impl McapWriter<OutputFile> {
@@ -538,6 +543,7 @@ impl<W: Write + Seek> McapWriter<W> {
             log_sequence: 0,
             buffer: Vec::with_capacity(1024),
             encoding,
+            time_origin_ns: 0,
         })
     }
 
@@ -578,14 +584,21 @@ impl<W: Write + Seek> McapWriter<W> {
             .unwrap_or_else(|| unreachable!("finish() stores the writer")))
     }
 
+    /// An MCAP time (unsigned nanoseconds) for the simulation time `time_ns`: the same
+    /// number, or, for a run that starts before 0, the time since its start.
+    fn mcap_time(&self, time_ns: i64) -> u64 {
+        time_ns.saturating_sub(self.time_origin_ns).max(0) as u64
+    }
+
     fn write_log(
         &mut self,
-        time_ns: u64,
+        time_ns: i64,
         name: &str,
         status: Status,
         category: &str,
         text: &str,
     ) -> Result<()> {
+        let time_ns = self.mcap_time(time_ns);
         let record = json!({
             "timestamp": {
                 "sec": time_ns / 1_000_000_000,
@@ -612,6 +625,7 @@ impl<W: Write + Seek> McapWriter<W> {
 
 impl<W: Write + Seek> Observer for McapWriter<W> {
     fn start(&mut self, setup: &RunSetup) -> Result<()> {
+        self.time_origin_ns = setup.grid.start_ns.min(0);
         let no_metadata = BTreeMap::new();
         let mut channels = Vec::new();
         let encoding = self.encoding;
@@ -660,9 +674,19 @@ impl<W: Write + Seek> Observer for McapWriter<W> {
             .add_schema("foxglove.Log", "jsonschema", FOXGLOVE_LOG_SCHEMA.as_bytes())
             .and_then(|schema_id| writer.add_channel(schema_id, "/log", "json", &no_metadata));
         self.log_channel = result.map_err(|e| self.mcap_error(e))?;
+        let mut metadata = setup.metadata.clone();
+        if self.time_origin_ns < 0 {
+            metadata.insert(
+                "log_time_origin".to_string(),
+                format!(
+                    "log_time 0 is t = {} s: the run starts before 0, and MCAP times are unsigned",
+                    crate::time::format_seconds(self.time_origin_ns)
+                ),
+            );
+        }
         let metadata = mcap::records::Metadata {
             name: "cosim".to_string(),
-            metadata: setup.metadata.clone(),
+            metadata,
         };
         let result = self.writer()?.write_metadata(&metadata);
         result.map_err(|e| self.mcap_error(e))
@@ -695,8 +719,8 @@ impl<W: Write + Seek> Observer for McapWriter<W> {
                 channel_id: channel.id,
                 // MCAP sequences are 32 bits; they wrap after 4e9 points.
                 sequence: point.index as u32,
-                log_time: point.time_ns,
-                publish_time: point.time_ns,
+                log_time: self.mcap_time(point.time_ns),
+                publish_time: self.mcap_time(point.time_ns),
             };
             let Some(writer) = self.writer.as_mut() else {
                 break;

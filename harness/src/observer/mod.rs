@@ -112,7 +112,7 @@ pub struct Point<'a> {
     /// `k`, counting from 0.
     pub index: u64,
     /// `t_k` in nanoseconds.
-    pub time_ns: u64,
+    pub time_ns: i64,
     /// Per instance (as in [`RunSetup::instances`]), the recorded values in the order
     /// of [`InstanceSetup::recorded`].
     pub values: &'a [Vec<Value>],
@@ -129,7 +129,7 @@ impl Point<'_> {
 #[derive(Debug, Clone, Copy)]
 pub struct LogEntry<'a> {
     /// `t_k` in nanoseconds.
-    pub time_ns: u64,
+    pub time_ns: i64,
     /// The instance name, or `cosim` for the master's own messages.
     pub instance: &'a str,
     /// The message.
@@ -154,7 +154,7 @@ pub enum EndReason {
         /// `fmi3DoStep with terminateSimulation`.
         signal: &'static str,
         /// Its last successful time, ns: the time of the last recorded point.
-        time_ns: u64,
+        time_ns: i64,
         /// What it said (its last log message, or the status it returned).
         message: String,
     },
@@ -207,7 +207,7 @@ pub struct RunEnd {
     /// there were observers).
     pub points: u64,
     /// Time of the last completed point, ns.
-    pub last_time_ns: Option<u64>,
+    pub last_time_ns: Option<i64>,
 }
 
 /// Something that records a run. See the [module documentation](self).
@@ -289,11 +289,11 @@ pub struct MemoryRecorder {
     /// Column names, `instance.variable`, in the order of [`rows`](Self::rows).
     pub columns: Vec<String>,
     /// Time of each recorded point, ns.
-    pub times_ns: Vec<u64>,
+    pub times_ns: Vec<i64>,
     /// One row per point: all instances' values, flattened.
     pub rows: Vec<Vec<Value>>,
     /// Log messages: time, instance, message.
-    pub logs: Vec<(u64, String, LogMessage)>,
+    pub logs: Vec<(i64, String, LogMessage)>,
     /// How the run ended, once finished.
     pub end: Option<RunEnd>,
 }
