@@ -85,6 +85,10 @@ pub struct SweepArgs {
     /// the 1-D mode, whose index is I modulo N. Join the parts with `cosim merge`.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
+    /// When stderr is not a terminal (a batch job's log), report progress in a line
+    /// every this many seconds.
+    #[arg(long, value_name = "S", default_value_t = 10.0)]
+    pub progress_interval: f64,
     /// Where to write the results: CSV if it ends in .csv, else JSON (with the
     /// metadata `cosim merge` needs; shards must be JSON). Default: none in the 1-D
     /// mode, out/sweep-grid.csv in the 2-D mode, out/sweep-part-I-of-N.json for a shard.
@@ -116,10 +120,11 @@ impl Progress for Bar {
     }
 }
 
-/// The sweep's progress as a line on stderr every [`PROGRESS_LINE_EVERY`], for a
-/// stderr that is a file or a pipe (a batch job's log), where a bar would not draw.
+/// The sweep's progress as a line on stderr every `every` seconds, for a stderr that
+/// is a file or a pipe (a batch job's log), where a bar would not draw.
 struct Lines {
     started: Instant,
+    every: f64,
     state: std::sync::Mutex<LineState>,
 }
 
@@ -130,9 +135,6 @@ struct LineState {
     /// When the last line was printed (seconds after the start).
     last: f64,
 }
-
-/// How often [`Lines`] reports.
-const PROGRESS_LINE_EVERY: std::time::Duration = std::time::Duration::from_secs(10);
 
 impl Progress for Lines {
     fn planned(&self, runs: u64) {
@@ -147,7 +149,7 @@ impl Progress for Lines {
         };
         state.done += runs;
         let elapsed = self.started.elapsed().as_secs_f64();
-        if elapsed - state.last < PROGRESS_LINE_EVERY.as_secs_f64() {
+        if elapsed - state.last < self.every {
             return;
         }
         state.last = elapsed;
@@ -170,17 +172,18 @@ impl Progress for Lines {
 }
 
 /// How the sweep reports its progress: a bar when stderr is a terminal, else a line
-/// every ten seconds.
+/// every so many seconds.
 enum Reporter {
     Bar(Bar),
     Lines(Lines),
 }
 
 impl Reporter {
-    fn new() -> Reporter {
+    fn new(every: f64) -> Reporter {
         if !std::io::stderr().is_terminal() {
             return Reporter::Lines(Lines {
                 started: Instant::now(),
+                every,
                 state: Default::default(),
             });
         }
@@ -213,6 +216,14 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
         Some(path) => Scenario::from_file(path)?,
         None => builtin(),
     };
+    if !(args.progress_interval.is_finite() && args.progress_interval > 0.0) {
+        return Err(harness::Error::Argument {
+            option: "--progress-interval",
+            value: args.progress_interval.to_string(),
+            message: "expected a number of seconds greater than 0".to_string(),
+        }
+        .into());
+    }
     let configurations = sweep::select_configurations(&args.config)?;
     let laws = Law::parse_list(&args.law)?;
     let shard = args
@@ -274,7 +285,7 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
     let loading = Instant::now();
     let engine = Engine::new(settings, configurations, args.threads)?;
     let spec = SweepSpec::new(&engine, mode, &laws);
-    let reporter = Reporter::new();
+    let reporter = Reporter::new(args.progress_interval);
     let started = Instant::now();
     let file = SweepFile::compute(&engine, spec, shard, reporter.progress())?;
     let elapsed = started.elapsed().as_secs_f64();

@@ -577,28 +577,37 @@ fn the_progress_bars_first_frame_shows_a_time() {
 
 #[test]
 fn a_long_sweep_reports_progress_when_stderr_is_a_pipe() {
-    // About 13 s in this debug build: a line every 10 s.
     let dir = tempfile::tempdir().unwrap();
+    let started = Instant::now();
     let o = cosim(&[
         "sweep",
         "--grid",
         "--law",
         "nonlinear",
         "--theta0",
-        "0:1.6:100",
+        "0:1.6:40",
         "--theta-dot0",
-        "-8:8:100",
+        "-8:8:40",
         "--threads",
         "2",
+        "--progress-interval",
+        "0.05",
         "--out",
         arg(&dir.path().join("g.csv")),
     ]);
+    let elapsed = started.elapsed().as_secs_f64();
     ok(&o);
     let lines: Vec<String> = stderr(&o)
         .lines()
         .filter(|l| l.starts_with("sweep: "))
         .map(str::to_string)
         .collect();
-    assert!(!lines.is_empty(), "no progress line: {}", stderr(&o));
-    assert!(lines[0].contains("/10000 runs ("), "{lines:?}");
+    // A line every 0.05 s of the sweep (loading the FMUs not counted).
+    assert!(
+        !lines.is_empty() && lines.len() as f64 <= elapsed / 0.05 + 1.0,
+        "{elapsed} s: {lines:?}"
+    );
+    assert!(lines[0].contains("/1600 runs ("), "{lines:?}");
+    let err = one_line_error(&cosim(&["sweep", "--progress-interval", "0"]));
+    assert!(err.contains("--progress-interval"), "{err}");
 }

@@ -190,6 +190,16 @@ pub enum Error {
         time_ns: i64,
     },
 
+    /// A signal file (CSV input) cannot be used: its header, or a row, names the
+    /// line and column of what is wrong.
+    #[error("{}: {message}", path.display())]
+    SignalFile {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, with line and column.
+        message: String,
+    },
+
     /// The scenario file is not valid TOML, or has the wrong shape.
     #[error("{}: {message}", path.display())]
     ScenarioSyntax {

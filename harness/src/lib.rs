@@ -9,6 +9,8 @@
 //!   private loading of the binary and a safe [`Instance`](import::Instance) wrapper;
 //! - [`scenario`]: the TOML scenario format and its checks against the model
 //!   descriptions;
+//! - [`signals`]: CSV time series (input files) that feed FMU inputs, read as the run
+//!   advances;
 //! - [`master`]: the stepping algorithm ([`Simulation`]), time as integer nanoseconds;
 //! - [`observer`]: recording, kept out of the loop: [`McapWriter`], [`CsvWriter`],
 //!   [`MemoryRecorder`], and the stop hook;
@@ -73,6 +75,7 @@ pub mod master;
 pub mod observer;
 pub mod output;
 pub mod scenario;
+pub mod signals;
 pub mod state_file;
 pub mod summary;
 pub mod time;

@@ -42,12 +42,15 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use crate::error::{Error, Result};
 use crate::import::model_description::MAX_ARRAY_ELEMENTS_IN_TOTAL;
 use crate::import::{
-    Causality, CoSimInstance, Fmu, LogMessage, Status, StepResult, Value, ValueKind,
+    Causality, CoSimInstance, Dimension, Fmu, LogMessage, ModelDescription, ScalarVariable, Status,
+    StepResult, Value, ValueKind, VarType, Variability,
 };
 use crate::observer::{
-    EndReason, InstanceSetup, LogEntry, Observer, Point, RecordedConnection, RunEnd, RunSetup, Slot,
+    EndReason, InstanceSetup, LogEntry, Observer, Point, RecordedConnection, Role, RunEnd,
+    RunSetup, Slot,
 };
-use crate::scenario::{CheckedScenario, Scenario, TimeGrid};
+use crate::scenario::{CheckedScenario, CheckedSource, RecordRef, Scenario, TimeGrid};
+use crate::signals::{Interpolation, SignalSource};
 use crate::time::to_seconds;
 
 mod checkpoint;
@@ -81,6 +84,105 @@ struct OutputReads {
     /// FMI 3.0 outputs of the other types, and arrays: read one at a time, straight
     /// into their record slot (`vr`, kind, slot).
     others: Vec<(u32, ValueKind, usize)>,
+}
+
+/// A signal source of the run: what the scenario check found, and the file being
+/// read once the run has started.
+struct Source {
+    checked: CheckedSource,
+    reader: Option<SignalSource>,
+}
+
+/// A column of a source into an input (or tunable parameter), resolved to the value
+/// reference and record slots.
+#[derive(Debug, Clone, Copy)]
+struct Feed {
+    /// The source, and the column among its used columns (also its record position).
+    source: usize,
+    column: usize,
+    /// The instance it sets, the value reference, and the record slot when the
+    /// variable is recorded (an input is; a tunable parameter need not be).
+    to: usize,
+    to_vr: u32,
+    to_slot: Option<usize>,
+    kind: ValueKind,
+    array: bool,
+    /// Whether the variable may be set before initialization, where the source's
+    /// value at the start time is set with the start values.
+    before_initialization: bool,
+}
+
+/// The model description a signal source shows observers: one output per column it
+/// feeds, typed as the input it feeds (FMI 3.0 when any is), continuous when
+/// interpolated linearly, with the file as its name.
+fn source_description(source: &CheckedSource) -> ModelDescription {
+    let fmi3 = source
+        .columns
+        .iter()
+        .any(|c| matches!(c.var_type, VarType::Fmi3(_)));
+    let variables = source
+        .columns
+        .iter()
+        .enumerate()
+        .map(|(i, spec)| ScalarVariable {
+            name: source.header.columns[spec.column].clone(),
+            value_reference: i as u32,
+            description: Some(format!(
+                "column {} of {}",
+                spec.column + 2,
+                source.header.path.display()
+            )),
+            causality: Causality::Output,
+            variability: match spec.interpolation {
+                Interpolation::Linear => Variability::Continuous,
+                Interpolation::Hold => Variability::Discrete,
+            },
+            initial: None,
+            var_type: spec.var_type,
+            declared_type: None,
+            unit: None,
+            start: None,
+            min: None,
+            max: None,
+            derivative: None,
+            structural: false,
+            dimensions: spec
+                .elements
+                .map(|n| vec![Dimension::Fixed(n as u64)])
+                .unwrap_or_default(),
+        })
+        .collect();
+    ModelDescription {
+        fmi_version: if fmi3 { "3.0" } else { "2.0" }.to_string(),
+        model_name: format!(
+            "signal source {}",
+            source
+                .header
+                .path
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default()
+        ),
+        guid: String::new(),
+        description: None,
+        author: None,
+        version: None,
+        generation_tool: None,
+        generation_date_and_time: None,
+        variable_naming_convention: None,
+        co_simulation: None,
+        model_exchange: None,
+        scheduled_execution: None,
+        unit_definitions: Vec::new(),
+        log_categories: Vec::new(),
+        default_experiment: None,
+        variables,
+        outputs: Vec::new(),
+        derivatives: Vec::new(),
+        initial_unknowns: Vec::new(),
+        event_indicators: Vec::new(),
+        aliases: Vec::new(),
+    }
 }
 
 /// One FMU and the bookkeeping for its instance.
@@ -211,6 +313,14 @@ impl ExchangeGroup {
 pub struct Simulation {
     grid: TimeGrid,
     setup: RunSetup,
+    /// The signal sources (their record rows follow the FMUs' in `values`).
+    sources: Vec<Source>,
+    feeds: Vec<Feed>,
+    /// Whether steps are cut at the sources' events (one FMU on its own that accepts
+    /// variable steps).
+    cut_at_events: bool,
+    /// How many points so far were where a step was cut, off the grid.
+    cuts: u64,
     /// The live instances, parallel to `slaves` once running (declared first, so
     /// they are freed first).
     instances: Vec<CoSimInstance>,
@@ -314,17 +424,25 @@ fn set_values(instance: &mut CoSimInstance, values: &[(u32, ValueKind, &Value)])
 }
 
 /// Everything between `fmi2Instantiate` and `fmi2ExitInitializationMode` for one
-/// instance.
-fn prepare(instance: &mut CoSimInstance, slave: &Slave, start: f64, stop: f64) -> Result<()> {
+/// instance: the start values, then what the signal sources give at the start time
+/// (`fed`), so that initialization sees the inputs the first step will.
+fn prepare(
+    instance: &mut CoSimInstance,
+    slave: &Slave,
+    fed: &[(u32, ValueKind, &Value)],
+    start: f64,
+    stop: f64,
+) -> Result<()> {
     if slave.debug_logging {
         instance.set_debug_logging(true)?;
     }
     instance.set_up_experiment(start, stop)?;
-    let values: Vec<(u32, ValueKind, &Value)> = slave
+    let mut values: Vec<(u32, ValueKind, &Value)> = slave
         .start_values
         .iter()
         .map(|(vr, kind, v)| (*vr, *kind, v))
         .collect();
+    values.extend_from_slice(fed);
     set_values(instance, &values)?;
     instance.enter_initialization_mode(start, stop)
 }
@@ -347,7 +465,17 @@ impl Simulation {
     /// order of `scenario.fmus` (by name).
     pub fn with_fmus(scenario: &Scenario, fmus: Vec<Fmu>) -> Result<Simulation> {
         let models: Vec<_> = fmus.iter().map(|f| f.model_description()).collect();
-        let checked: CheckedScenario = scenario.check(&models)?;
+        let headers = scenario.signal_headers()?;
+        let checked: CheckedScenario = scenario.check_with(&models, &headers)?;
+        // One FMU on its own that accepts variable steps has its steps cut at input
+        // events, as fmusim and FMPy do.
+        let cut_at_events = scenario.single_fmu
+            && !checked.sources.is_empty()
+            && models.iter().all(|md| {
+                md.co_simulation
+                    .as_ref()
+                    .is_some_and(|cs| cs.can_handle_variable_communication_step_size)
+            });
         let resolved = scenario.resolved(&checked, &models);
         let mut metadata = BTreeMap::new();
         metadata.insert("scenario".to_string(), resolved.to_toml());
@@ -384,13 +512,23 @@ impl Simulation {
                 .iter()
                 .map(|(i, v)| (*i, v))
                 .collect();
-            let recorded: Vec<usize> = model
+            let mut recorded: Vec<usize> = model
                 .variables
                 .iter()
                 .enumerate()
                 .filter(|(_, v)| matches!(v.causality, Causality::Input | Causality::Output))
                 .map(|(i, _)| i)
                 .collect();
+            // The other variables `record` names (locals, parameters), read at every
+            // point as outputs are.
+            for r in &checked.record {
+                if let RecordRef::Variable(v) = r
+                    && v.instance == instance_index
+                    && !recorded.contains(&v.variable)
+                {
+                    recorded.push(v.variable);
+                }
+            }
             let mut elements = BTreeMap::new();
             for (index, v) in model.variables.iter().enumerate() {
                 if v.is_array() {
@@ -453,7 +591,8 @@ impl Simulation {
                     .filter(|start| start.fits(kind, n))
                     .unwrap_or_else(|| default_value(kind, n));
                 record.push(initial);
-                if v.causality == Causality::Output && !connected.contains(&(instance_index, index))
+                // Inputs are recorded from the master's own copy of what it set.
+                if v.causality != Causality::Input && !connected.contains(&(instance_index, index))
                 {
                     let vr = v.value_reference;
                     match (kind, n) {
@@ -478,6 +617,7 @@ impl Simulation {
                 name: checked_instance.name.clone(),
                 model_description: Arc::clone(&model),
                 recorded,
+                role: Role::Fmu,
             });
             values.push(record);
             slot_of.push(slots);
@@ -551,6 +691,72 @@ impl Simulation {
             .collect();
         let exchanges = ExchangeGroup::group(&exchanges);
 
+        // The signal sources: after the FMUs in the setup and the record, their array
+        // columns sized as the inputs they feed.
+        let fmu_count = slaves.len();
+        let mut sources = checked.sources.clone();
+        let mut feeds = Vec::with_capacity(checked.feeds.len());
+        for feed in &checked.feeds {
+            let to = feed.to;
+            let target = &setups[to.instance].model_description.variables[to.variable];
+            let elements = elements_of[to.instance].get(&to.variable).copied();
+            let source = &mut sources[feed.source];
+            let spec = &mut source.columns[feed.column];
+            if spec.elements.is_some() && spec.elements != elements {
+                return Err(Error::scenario(
+                    format!("inputs.{}", source.name),
+                    format!(
+                        "shape mismatch: column `{}` feeds arrays of different sizes",
+                        source.header.columns[spec.column]
+                    ),
+                ));
+            }
+            spec.elements = elements;
+            feeds.push(Feed {
+                source: feed.source,
+                column: feed.column,
+                to: to.instance,
+                to_vr: target.value_reference,
+                to_slot: slot_of[to.instance].get(&to.variable).copied(),
+                kind: target.var_type.kind(),
+                array: elements.is_some(),
+                before_initialization: target.accepts_start_value(),
+            });
+        }
+        for source in &sources {
+            let description = source_description(source);
+            values.push(
+                description
+                    .variables
+                    .iter()
+                    .zip(&source.columns)
+                    .map(|(v, spec)| default_value(v.var_type.kind(), spec.elements))
+                    .collect(),
+            );
+            setups.push(InstanceSetup {
+                name: source.name.clone(),
+                recorded: (0..source.columns.len()).collect(),
+                model_description: Arc::new(description),
+                role: Role::Source,
+            });
+        }
+        let selection = (!checked.record.is_empty()).then(|| {
+            checked
+                .record
+                .iter()
+                .map(|r| match *r {
+                    RecordRef::Variable(v) => Slot {
+                        instance: v.instance,
+                        position: slot_of[v.instance][&v.variable],
+                    },
+                    RecordRef::Column { source, column } => Slot {
+                        instance: fmu_count + source,
+                        position: column,
+                    },
+                })
+                .collect()
+        });
+
         Ok(Simulation {
             grid,
             setup: RunSetup {
@@ -558,7 +764,19 @@ impl Simulation {
                 instances: setups,
                 connections,
                 metadata,
+                selection,
+                notes: checked.notes.clone(),
             },
+            sources: sources
+                .into_iter()
+                .map(|checked| Source {
+                    checked,
+                    reader: None,
+                })
+                .collect(),
+            feeds,
+            cut_at_events,
+            cuts: 0,
             instances: Vec::with_capacity(slaves.len()),
             slaves,
             exchanges,
@@ -597,6 +815,8 @@ impl Simulation {
     fn initialize(&mut self) -> Result<()> {
         let start = to_seconds(self.grid.start_ns);
         let stop = to_seconds(self.grid.stop_ns);
+        self.open_sources()?;
+        let fmu_count = self.slaves.len();
         for (i, slave) in self.slaves.iter().enumerate() {
             // After a reset the instances are there already.
             if self.instances.len() == i {
@@ -605,11 +825,36 @@ impl Simulation {
                     .instantiate_co_simulation(&slave.name, slave.debug_logging)?;
                 self.instances.push(instance);
             }
+            let fed: Vec<(u32, ValueKind, &Value)> = self
+                .feeds
+                .iter()
+                .filter(|f| f.to == i && f.before_initialization)
+                .map(|f| {
+                    (
+                        f.to_vr,
+                        f.kind,
+                        &self.values[fmu_count + f.source][f.column],
+                    )
+                })
+                .collect();
             // Kept even on failure, so that its log reaches the observers.
-            prepare(&mut self.instances[i], slave, start, stop)?;
+            prepare(&mut self.instances[i], slave, &fed, start, stop)?;
         }
         for instance in &mut self.instances {
             instance.exit_initialization_mode()?;
+        }
+        Ok(())
+    }
+
+    /// Opens every signal source's file and reads its values at the start time into
+    /// its record row.
+    fn open_sources(&mut self) -> Result<()> {
+        let fmu_count = self.slaves.len();
+        for (s, source) in self.sources.iter_mut().enumerate() {
+            let mut reader =
+                SignalSource::open(&source.checked.header, source.checked.columns.clone())?;
+            reader.sample(self.grid.start_ns, &mut self.values[fmu_count + s])?;
+            source.reader = Some(reader);
         }
         Ok(())
     }
@@ -714,6 +959,10 @@ impl Simulation {
         self.checkpoint.forget_saved();
         self.ended = None;
         self.off_grid_ns = None;
+        self.cuts = 0;
+        for source in &mut self.sources {
+            source.reader = None;
+        }
         Ok(())
     }
 
@@ -822,10 +1071,14 @@ impl Simulation {
         logged
     }
 
-    /// Step 1 at `t_k`: every connection, in dependency order.
+    /// Step 1 at `t_k`: what the signal sources give, then every connection, in
+    /// dependency order.
     fn exchange(&mut self) -> Result<()> {
         let time_ns = self.time_ns();
         let ended = self.ended.as_ref().map(|e| e.instance);
+        if !self.sources.is_empty() {
+            self.feed(time_ns, ended)?;
+        }
         for g in &mut self.exchanges {
             if ended == Some(g.connections[0].to) {
                 // An instance that ended the run takes no more inputs; what feeds
@@ -860,6 +1113,30 @@ impl Simulation {
         Ok(())
     }
 
+    /// Reads every source at `time_ns` into its record row and sets its columns on the
+    /// inputs they feed (not on an instance that ended the run).
+    #[inline(never)]
+    fn feed(&mut self, time_ns: i64, ended: Option<usize>) -> Result<()> {
+        let fmu_count = self.slaves.len();
+        for (s, source) in self.sources.iter_mut().enumerate() {
+            if let Some(reader) = source.reader.as_mut() {
+                reader.sample(time_ns, &mut self.values[fmu_count + s])?;
+            }
+        }
+        for f in &self.feeds {
+            if ended == Some(f.to) {
+                continue;
+            }
+            let (fmus, sources) = self.values.split_at_mut(fmu_count);
+            let value = &sources[f.source][f.column];
+            set_one(&mut self.instances[f.to], f.to_vr, f.kind, f.array, value)?;
+            if let Some(slot) = f.to_slot {
+                fmus[f.to][slot].clone_from(value);
+            }
+        }
+        Ok(())
+    }
+
     /// Step 2 at `t_k`: read the outputs no connection has read, and hand the point
     /// to the observers.
     fn record(&mut self, observers: &mut [&mut dyn Observer]) -> Result<()> {
@@ -886,7 +1163,7 @@ impl Simulation {
             }
         }
         let point = Point {
-            index: self.k,
+            index: self.k + self.cuts,
             time_ns,
             values: &self.values,
         };
@@ -901,8 +1178,14 @@ impl Simulation {
     /// itself.
     fn step(&mut self) -> Result<bool> {
         let t_k = self.time_ns();
+        let next_grid = self.grid.time_ns(self.k + 1);
+        let end = if self.cut_at_events {
+            self.next_input_event(t_k, next_grid)?
+        } else {
+            next_grid
+        };
         let t = to_seconds(t_k);
-        let h = to_seconds(self.grid.step_ns);
+        let h = to_seconds(end - t_k);
         for (i, instance) in self.instances.iter_mut().enumerate() {
             if let StepResult::Ended {
                 signal,
@@ -910,19 +1193,19 @@ impl Simulation {
                 message,
             } = instance.do_step(t, h)?
             {
-                let ended = ended_by_fmu(
-                    signal,
-                    last_successful_time,
-                    message,
-                    i,
-                    t_k,
-                    self.grid.step_ns,
-                );
+                let ended = ended_by_fmu(signal, last_successful_time, message, i, t_k, end);
                 // The first instance to end the run is the one named.
                 self.ended.get_or_insert(ended);
             }
         }
-        self.k += 1;
+        if end == next_grid {
+            self.k += 1;
+            self.off_grid_ns = None;
+        } else {
+            // A step cut at an input event: the next point is off the grid.
+            self.cuts += 1;
+            self.off_grid_ns = Some(end);
+        }
         let Some(ended) = &mut self.ended else {
             return Ok(true);
         };
@@ -931,10 +1214,25 @@ impl Simulation {
             ended.point_pending = false;
             return Ok(false);
         }
-        if ended.time_ns != self.grid.time_ns(self.k) {
+        if ended.time_ns != end {
             self.off_grid_ns = Some(ended.time_ns);
         }
         Ok(true)
+    }
+
+    /// Where a step from `t_k` ends when steps are cut at input events: the first
+    /// event of any source after `t_k`, if it comes before `next_grid`.
+    #[inline(never)]
+    fn next_input_event(&mut self, t_k: i64, next_grid: i64) -> Result<i64> {
+        let mut end = next_grid;
+        for source in &mut self.sources {
+            if let Some(reader) = source.reader.as_mut()
+                && let Some(event) = reader.next_event(t_k, end)?
+            {
+                end = end.min(event);
+            }
+        }
+        Ok(end)
     }
 
     /// One communication point: exchange and record at `t_k`, then, unless `t_k` is
@@ -1141,9 +1439,9 @@ fn batched_exchange(
     Ok(true)
 }
 
-/// The end of the run an FMU asked for in its step from `t_k`: at its last
-/// successful time (between `t_k` and `t_k + step`, within a microsecond of a grid
-/// point that point; `t_k + step` if it cannot say). Off the path of every step.
+/// The end of the run an FMU asked for in its step from `t_k` to `t_next`: at its
+/// last successful time (between the two, within a microsecond of either that point;
+/// `t_next` if it cannot say). Off the path of every step.
 #[cold]
 #[inline(never)]
 fn ended_by_fmu(
@@ -1152,9 +1450,8 @@ fn ended_by_fmu(
     message: String,
     index: usize,
     t_k: i64,
-    step_ns: i64,
+    t_next: i64,
 ) -> EndedBy {
-    let t_next = t_k + step_ns;
     let time_ns = match last_successful_time {
         Some(t) if t.is_finite() => {
             let ns = (t * crate::time::NANOS_PER_SECOND as f64).round();
@@ -1380,6 +1677,25 @@ fn read_output(
     Ok(())
 }
 
+/// Sets one value on `target`: scalars of the four FMI 2.0 kinds through their own
+/// setter, everything else (the FMI 3.0 types, arrays) through `set_value`.
+fn set_one(
+    target: &mut CoSimInstance,
+    vr: u32,
+    kind: ValueKind,
+    array: bool,
+    value: &Value,
+) -> Result<()> {
+    let vrs = [vr];
+    match value {
+        Value::Real(v) if !array => target.set_real(&vrs, &[*v]),
+        Value::Integer(v) if !array => target.set_integer(&vrs, &[*v]),
+        Value::Boolean(v) if !array => target.set_boolean(&vrs, &[*v]),
+        Value::String(v) if !array => target.set_string(&vrs, std::slice::from_ref(v)),
+        other => target.set_value(vr, kind, other),
+    }
+}
+
 /// One connection of a type that is not batched: get, check, set, record.
 fn exchange_one(
     instances: &mut [CoSimInstance],
@@ -1389,16 +1705,8 @@ fn exchange_one(
     time_ns: i64,
 ) -> Result<()> {
     read_output(&mut instances[e.from], &slaves[e.from], values, e, time_ns)?;
-    let target = &mut instances[e.to];
-    let vr = [e.to_vr];
     let value = &values[e.from][e.from_slot];
-    match value {
-        Value::Real(v) if !e.array => target.set_real(&vr, &[*v])?,
-        Value::Integer(v) if !e.array => target.set_integer(&vr, &[*v])?,
-        Value::Boolean(v) if !e.array => target.set_boolean(&vr, &[*v])?,
-        Value::String(v) if !e.array => target.set_string(&vr, std::slice::from_ref(v))?,
-        other => target.set_value(e.to_vr, e.kind, other)?,
-    }
+    set_one(&mut instances[e.to], e.to_vr, e.kind, e.array, value)?;
     if (e.from, e.from_slot) != (e.to, e.to_slot) {
         let value = values[e.from][e.from_slot].clone();
         values[e.to][e.to_slot] = value;

@@ -20,7 +20,27 @@
 //! [[connections]]           # an output of one instance feeds an input of another
 //! from = "source.x"
 //! to = "sink.Float64_continuous_input"
+//!
+//! [inputs.drive]            # a signal source named `drive`: a CSV time series
+//! path = "drive.csv"        # relative to this file; first column the time [s]
+//! interpolation = "hold"    # optional: "linear" or "hold" for all its columns
+//!
+//! [[connections]]           # a column of a source feeds an input (or a tunable
+//! from = "drive.u"          # parameter) as an output would
+//! to = "sink.Float64_discrete_input"
+//!
+//! record = ["sink.Float64_continuous_output"]   # optional: what MCAP and CSV hold
 //! ```
+//!
+//! A signal source acts as an instance with one output per column (see
+//! [`crate::signals`] for the file format and the values between rows). Without an
+//! `interpolation`, a column feeding a continuous Real input is interpolated linearly
+//! and every other column held; `linear` on a column that feeds anything but a Real is
+//! refused. A column may feed several inputs of one type.
+//!
+//! `record` limits what the MCAP and CSV files hold to the named variables
+//! (`instance.variable`, any causality, or a source's `source.column`), in the order
+//! given; every connection is still exchanged and the summary still sees what it needs.
 //!
 //! A variable is named `<instance>.<variable>`; the instance is everything before the
 //! first `.`, so FMI structured names such as `arm.joint.angle` work. Start values
@@ -39,7 +59,10 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::import::{Causality, ModelDescription, ScalarVariable, Value, ValueKind, VarType};
+use crate::import::{
+    Causality, ModelDescription, ScalarVariable, Value, ValueKind, VarType, Variability,
+};
+use crate::signals::{ColumnSpec, Interpolation, SignalHeader};
 use crate::time::{self, TimeError};
 
 /// A scenario as written (TOML), plus command-line overrides.
@@ -62,9 +85,27 @@ pub struct Scenario {
     /// Output-to-input connections.
     #[serde(default)]
     pub connections: Vec<Connection>,
+    /// Signal sources (input files), by name.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub inputs: BTreeMap<String, InputEntry>,
+    /// What the MCAP and CSV files hold, if not every input and output: names of
+    /// variables (`instance.variable`) in the order given.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub record: Vec<String>,
+    /// Set by `cosim run MODEL.fmu`: the run follows fmusim's and FMPy's rules for one
+    /// FMU on its own. A step of an FMU that accepts variable communication steps is
+    /// cut at each input event (the event lands on a communication point), and a span
+    /// that is not a whole number of steps ends with a shorter step (or, for an FMU
+    /// that cannot shorten one, at the last whole step).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub single_fmu: bool,
     /// `--set` overrides, applied over `start`, typed when the scenario is checked.
     #[serde(skip)]
     pub overrides: Vec<Override>,
+    /// Notes for the run's summary on how the scenario was made (`cosim run MODEL.fmu`
+    /// says which times it took from where).
+    #[serde(skip)]
+    pub notes: Vec<String>,
     /// Where relative FMU paths resolve.
     #[serde(skip)]
     pub base_dir: PathBuf,
@@ -85,6 +126,18 @@ pub struct FmuEntry {
     /// Whether to switch the FMU's debug logging on.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub debug_logging: bool,
+}
+
+/// One `[inputs.<name>]` table: a signal source.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InputEntry {
+    /// The CSV file, relative to the scenario's directory unless absolute.
+    pub path: PathBuf,
+    /// How values between rows are found for all its columns (default: by the type
+    /// and variability of the input each column feeds).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub interpolation: Option<Interpolation>,
 }
 
 /// One `[[connections]]` entry.
@@ -208,6 +261,44 @@ pub struct CheckedConnection {
     pub var_type: VarType,
 }
 
+/// A signal source of a checked scenario: its file's header and the columns the
+/// run uses.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheckedSource {
+    /// The source's name.
+    pub name: String,
+    /// Its file's header.
+    pub header: SignalHeader,
+    /// The columns it feeds, each once, in the order first connected (an array
+    /// column's element count is filled in when the FMUs' sizes are known).
+    pub columns: Vec<ColumnSpec>,
+}
+
+/// A connection from a source's column to an input (or tunable parameter).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CheckedFeed {
+    /// The source, as in [`CheckedScenario::sources`].
+    pub source: usize,
+    /// The column, as in that source's [`CheckedSource::columns`].
+    pub column: usize,
+    /// The input it sets.
+    pub to: VarRef,
+}
+
+/// A variable named in `record`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RecordRef {
+    /// A variable of an FMU instance.
+    Variable(VarRef),
+    /// A column of a source: source and column, as in [`CheckedFeed`].
+    Column {
+        /// The source.
+        source: usize,
+        /// The column.
+        column: usize,
+    },
+}
+
 /// A scenario checked against the model descriptions.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CheckedScenario {
@@ -218,6 +309,14 @@ pub struct CheckedScenario {
     /// Connections in exchange order: every output is read after all the inputs it
     /// depends on directly have been set.
     pub connections: Vec<CheckedConnection>,
+    /// Signal sources in name order.
+    pub sources: Vec<CheckedSource>,
+    /// Source columns into inputs, set before any connection at every point.
+    pub feeds: Vec<CheckedFeed>,
+    /// What `record` names, in its order; empty: every input and output.
+    pub record: Vec<RecordRef>,
+    /// What the run's summary should say about how its times were chosen.
+    pub notes: Vec<String>,
 }
 
 /// Best match for a misspelled `name` among `candidates`, as `" (did you mean `x`?)"`.
@@ -353,7 +452,7 @@ impl Scenario {
             ));
         }
         let span = stop - start;
-        if span % step != 0 {
+        if span % step != 0 && !self.single_fmu {
             return Err(Error::scenario(
                 "stop_time",
                 format!(
@@ -374,13 +473,81 @@ impl Scenario {
                 "the span from start_time is out of range",
             ));
         }
+        if span % step != 0 {
+            // A single FMU's last step is shortened to the stop time; whether it may be
+            // is the FMU's to say ([`grid_for`](Self::grid_for)).
+            return Ok(TimeGrid {
+                start_ns: start as i64,
+                step_ns: step as i64,
+                steps: steps + 1,
+                stop_ns: stop as i64,
+            });
+        }
         Ok(TimeGrid::regular(start as i64, step as i64, steps))
     }
 
-    /// Checks the scenario against the model descriptions of its instances (in the
-    /// order of [`fmus`](Self::fmus), i.e. by name) and resolves it.
-    pub fn check(&self, models: &[&ModelDescription]) -> Result<CheckedScenario> {
+    /// The grid of the run with these FMUs, and a note when it is not what the times
+    /// say: a single FMU that cannot shorten its last step ends at the last whole step.
+    fn grid_for(&self, models: &[&ModelDescription]) -> Result<(TimeGrid, Option<String>)> {
         let grid = self.time_grid()?;
+        if !grid.last_step_shortened() {
+            return Ok((grid, None));
+        }
+        let variable = models.iter().all(|md| {
+            md.co_simulation
+                .as_ref()
+                .is_some_and(|cs| cs.can_handle_variable_communication_step_size)
+        });
+        if variable {
+            return Ok((grid, None));
+        }
+        let whole = TimeGrid::regular(grid.start_ns, grid.step_ns, grid.steps - 1);
+        let note = format!(
+            "the run ends at the last whole step, t = {} s: {} s is not a whole number of steps \
+             of {} s after the start, and the FMU cannot take a shorter last step \
+             (canHandleVariableCommunicationStepSize is false)",
+            time::format_seconds(whole.stop_ns),
+            time::format_seconds(grid.stop_ns),
+            time::format_seconds(grid.step_ns)
+        );
+        Ok((whole, Some(note)))
+    }
+
+    /// The file of a signal source, resolved against [`base_dir`](Self::base_dir).
+    pub fn input_path(&self, source: &str) -> Option<PathBuf> {
+        self.inputs
+            .get(source)
+            .map(|entry| self.base_dir.join(&entry.path))
+    }
+
+    /// Reads the header of every signal source's file, in the order of
+    /// [`inputs`](Self::inputs) (by name).
+    pub fn signal_headers(&self) -> Result<Vec<SignalHeader>> {
+        self.inputs
+            .keys()
+            .map(|name| {
+                let path = self.input_path(name).unwrap_or_default();
+                SignalHeader::read(&path)
+            })
+            .collect()
+    }
+
+    /// Checks the scenario against the model descriptions of its instances (in the
+    /// order of [`fmus`](Self::fmus), i.e. by name) and resolves it. A scenario with
+    /// signal sources is checked with [`check_with`](Self::check_with).
+    pub fn check(&self, models: &[&ModelDescription]) -> Result<CheckedScenario> {
+        self.check_with(models, &[])
+    }
+
+    /// [`check`](Self::check) with the headers of the signal sources' files, in the
+    /// order of [`inputs`](Self::inputs) ([`signal_headers`](Self::signal_headers)).
+    pub fn check_with(
+        &self,
+        models: &[&ModelDescription],
+        headers: &[SignalHeader],
+    ) -> Result<CheckedScenario> {
+        let (grid, grid_note) = self.grid_for(models)?;
+        let notes = self.notes.iter().cloned().chain(grid_note).collect();
         if self.fmus.is_empty() {
             return Err(Error::scenario("fmus", "the scenario has no FMU instances"));
         }
@@ -396,7 +563,29 @@ impl Scenario {
             ));
         }
         for name in &names {
-            check_instance_name(name)?;
+            check_instance_name(name, "fmus")?;
+        }
+        let source_names: Vec<&str> = self.inputs.keys().map(String::as_str).collect();
+        if source_names.len() != headers.len() {
+            return Err(Error::scenario(
+                "inputs",
+                format!(
+                    "{} signal sources but {} file headers were given",
+                    source_names.len(),
+                    headers.len()
+                ),
+            ));
+        }
+        for name in &source_names {
+            check_instance_name(name, "inputs")?;
+            if names.contains(name) {
+                return Err(Error::scenario(
+                    format!("inputs.{name}"),
+                    format!(
+                        "`{name}` is also an FMU instance; every instance and source needs its own name"
+                    ),
+                ));
+            }
         }
         let find_instance = |item: &str, name: &str| -> Result<usize> {
             names.iter().position(|n| *n == name).ok_or_else(|| {
@@ -466,8 +655,38 @@ impl Scenario {
         // Connections.
         let mut connections = Vec::with_capacity(self.connections.len());
         let mut fed_by: BTreeMap<VarRef, &str> = BTreeMap::new();
+        let mut sources: Vec<CheckedSource> = self
+            .inputs
+            .keys()
+            .zip(headers)
+            .map(|(name, header)| CheckedSource {
+                name: name.clone(),
+                header: header.clone(),
+                columns: Vec::new(),
+            })
+            .collect();
+        let mut feeds = Vec::new();
         for c in &self.connections {
             let item = format!("connection {} -> {}", c.from, c.to);
+            let source = c
+                .from
+                .split_once('.')
+                .and_then(|(instance, _)| source_names.iter().position(|n| *n == instance));
+            if let Some(source) = source {
+                let to = resolve_endpoint(&item, &c.to, &find_instance, models, Causality::Input)
+                    .or_else(|e| {
+                    tunable_target(&item, &c.to, &find_instance, models).ok_or(e)
+                })?;
+                let column = self.source_column(&mut sources[source], &item, c, to, models)?;
+                if let Some(previous) = fed_by.insert(to, &c.from) {
+                    return Err(Error::scenario(
+                        &item,
+                        format!("input `{}` is fed twice (also from `{previous}`)", c.to),
+                    ));
+                }
+                feeds.push(CheckedFeed { source, column, to });
+                continue;
+            }
             let from = resolve_endpoint(&item, &c.from, &find_instance, models, Causality::Output)?;
             let to = resolve_endpoint(&item, &c.to, &find_instance, models, Causality::Input)?;
             let from_var = &models[from.instance].variables[from.variable];
@@ -522,6 +741,11 @@ impl Scenario {
         }
 
         let connections = exchange_order(&connections, models, &names)?;
+        let record = self
+            .record
+            .iter()
+            .map(|name| resolve_recorded(name, &names, models, &sources))
+            .collect::<Result<Vec<_>>>()?;
         let instances = self
             .fmus
             .iter()
@@ -536,7 +760,103 @@ impl Scenario {
             grid,
             instances,
             connections,
+            sources,
+            feeds,
+            record,
+            notes,
         })
+    }
+
+    /// The column of `source` that connection `c` reads, typed by the input `to` it
+    /// feeds: found by name, added to the source's used columns on first use, and
+    /// checked against the column's earlier uses (one type, one interpolation).
+    fn source_column(
+        &self,
+        source: &mut CheckedSource,
+        item: &str,
+        c: &Connection,
+        to: VarRef,
+        models: &[&ModelDescription],
+    ) -> Result<usize> {
+        let (_, name) = c.from.split_once('.').unwrap_or_default();
+        let header = &source.header;
+        let index = header.column(name).ok_or_else(|| {
+            Error::scenario(
+                item,
+                format!(
+                    "`{}` has no column `{name}`{} (its columns: {})",
+                    source.name,
+                    did_you_mean(name, header.columns.iter().map(String::as_str)),
+                    header.columns.join(", ")
+                ),
+            )
+        })?;
+        let target = &models[to.instance].variables[to.variable];
+        let continuous = target.variability == Variability::Continuous
+            && matches!(
+                target.var_type.kind(),
+                ValueKind::Float64 | ValueKind::Float32
+            );
+        let chosen = self.inputs.get(&source.name).and_then(|e| e.interpolation);
+        let interpolation = match chosen {
+            Some(Interpolation::Linear)
+                if !matches!(
+                    target.var_type.kind(),
+                    ValueKind::Float64 | ValueKind::Float32
+                ) =>
+            {
+                return Err(Error::scenario(
+                    item,
+                    format!(
+                        "[inputs.{}] interpolation = \"linear\", but `{}` is {}: only Real \
+                         inputs can be interpolated (use \"hold\")",
+                        source.name,
+                        c.to,
+                        a_type(target.var_type)
+                    ),
+                ));
+            }
+            Some(chosen) => chosen,
+            None if continuous => Interpolation::Linear,
+            None => Interpolation::Hold,
+        };
+        if let Some(position) = source.columns.iter().position(|s| s.column == index) {
+            let earlier = &source.columns[position];
+            if earlier.var_type.kind() != target.var_type.kind()
+                || earlier.var_type.is_enumeration() != target.var_type.is_enumeration()
+            {
+                return Err(Error::scenario(
+                    item,
+                    format!(
+                        "type mismatch: column `{}` of `{}` feeds {} already, and `{}` is {}",
+                        name,
+                        source.name,
+                        a_type(earlier.var_type),
+                        c.to,
+                        a_type(target.var_type)
+                    ),
+                ));
+            }
+            if earlier.interpolation != interpolation {
+                return Err(Error::scenario(
+                    item,
+                    format!(
+                        "column `{name}` of `{}` feeds a continuous and a discrete input; say \
+                         how it is read with interpolation = \"linear\" or \"hold\" in \
+                         [inputs.{}]",
+                        source.name, source.name
+                    ),
+                ));
+            }
+            return Ok(position);
+        }
+        source.columns.push(ColumnSpec {
+            column: index,
+            var_type: target.var_type,
+            elements: None,
+            interpolation,
+        });
+        Ok(source.columns.len() - 1)
     }
 
     /// The scenario with its overrides folded into the start values, as TOML text
@@ -569,8 +889,8 @@ impl Scenario {
     }
 }
 
-fn check_instance_name(name: &str) -> Result<()> {
-    let item = format!("fmus.{name}");
+fn check_instance_name(name: &str, table: &str) -> Result<()> {
+    let item = format!("{table}.{name}");
     if name.is_empty()
         || !name
             .chars()
@@ -588,6 +908,94 @@ fn check_instance_name(name: &str) -> Result<()> {
         ));
     }
     Ok(())
+}
+
+/// A tunable parameter named `instance.variable` (what a signal source may feed besides
+/// inputs, as FMPy's `input=` allows).
+fn tunable_target(
+    item: &str,
+    name: &str,
+    find_instance: &dyn Fn(&str, &str) -> Result<usize>,
+    models: &[&ModelDescription],
+) -> Option<VarRef> {
+    let (instance_name, variable) = name.split_once('.')?;
+    let instance = find_instance(item, instance_name).ok()?;
+    let (index, var) = models[instance].variable(variable)?;
+    (var.causality == Causality::Parameter && var.variability == Variability::Tunable).then_some(
+        VarRef {
+            instance,
+            variable: index,
+        },
+    )
+}
+
+/// Resolves a name of `record`: `instance.variable` of any causality, or
+/// `source.column` of a column the run uses.
+fn resolve_recorded(
+    name: &str,
+    instances: &[&str],
+    models: &[&ModelDescription],
+    sources: &[CheckedSource],
+) -> Result<RecordRef> {
+    let item = format!("record {name}");
+    let (instance, variable) = name.split_once('.').ok_or_else(|| {
+        Error::scenario(
+            &item,
+            format!("`{name}` is not of the form INSTANCE.VARIABLE"),
+        )
+    })?;
+    if let Some(i) = instances.iter().position(|n| *n == instance) {
+        let model = models[i];
+        return match model.variable(variable) {
+            Some((index, _)) => Ok(RecordRef::Variable(VarRef {
+                instance: i,
+                variable: index,
+            })),
+            None => Err(Error::scenario(
+                &item,
+                format!(
+                    "unknown variable `{variable}` in `{instance}` ({}){}",
+                    model.model_name,
+                    did_you_mean(variable, model.variables.iter().map(|v| v.name.as_str()))
+                ),
+            )),
+        };
+    }
+    if let Some(s) = sources.iter().position(|s| s.name == instance) {
+        let source = &sources[s];
+        let used = source
+            .columns
+            .iter()
+            .position(|c| source.header.columns[c.column] == variable);
+        return used
+            .map(|column| RecordRef::Column { source: s, column })
+            .ok_or_else(|| {
+                Error::scenario(
+                    &item,
+                    format!(
+                        "`{instance}` feeds no input from a column `{variable}`{}",
+                        did_you_mean(
+                            variable,
+                            source
+                                .columns
+                                .iter()
+                                .map(|c| source.header.columns[c.column].as_str())
+                        )
+                    ),
+                )
+            });
+    }
+    let all = instances
+        .iter()
+        .copied()
+        .chain(sources.iter().map(|s| s.name.as_str()));
+    Err(Error::scenario(
+        &item,
+        format!(
+            "unknown instance `{instance}`{}",
+            did_you_mean(instance, all)
+        ),
+    ))
 }
 
 fn a_type(t: VarType) -> String {

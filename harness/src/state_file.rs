@@ -89,6 +89,9 @@ pub struct InstanceState {
 pub struct SavedStates {
     /// The communication point `k`.
     pub point: u64,
+    /// The point's sequence number (its MCAP `sequence`): `k`, plus the points
+    /// before it where a single FMU's step was cut at an input event.
+    pub sequence: u64,
     /// `t_k`, ns.
     pub time_ns: i64,
     /// Per instance, in the scenario's order.
@@ -121,6 +124,9 @@ struct JsonFile {
     version: u32,
     harness_version: String,
     point: u64,
+    /// Written only when it differs from `point` (files without it stay readable).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    sequence: Option<u64>,
     time_ns: i64,
     scenario: String,
     instances: Vec<JsonInstance>,
@@ -148,6 +154,9 @@ impl StateFile {
         out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
         field(&mut out, self.harness_version.as_bytes());
         out.extend_from_slice(&self.states.point.to_le_bytes());
+        if self.states.sequence != self.states.point {
+            out.extend_from_slice(&self.states.sequence.to_le_bytes());
+        }
         out.extend_from_slice(&self.states.time_ns.to_le_bytes());
         field(&mut out, self.scenario.as_bytes());
         out.extend_from_slice(&(self.states.instances.len() as u64).to_le_bytes());
@@ -166,6 +175,7 @@ impl StateFile {
             version: FORMAT_VERSION,
             harness_version: self.harness_version.clone(),
             point: self.states.point,
+            sequence: (self.states.sequence != self.states.point).then_some(self.states.sequence),
             time_ns: self.states.time_ns,
             scenario: self.scenario.clone(),
             instances: self
@@ -263,6 +273,7 @@ impl StateFile {
             scenario: file.scenario,
             states: SavedStates {
                 point: file.point,
+                sequence: file.sequence.unwrap_or(file.point),
                 time_ns: file.time_ns,
                 instances,
             },
@@ -500,6 +511,7 @@ mod tests {
             scenario: "step = 0.5\nstop_time = 1.0\n".to_string(),
             states: SavedStates {
                 point: 1,
+                sequence: 1,
                 time_ns: 500_000_000,
                 instances: vec![InstanceState {
                     name: "a".to_string(),

@@ -13,7 +13,7 @@ use std::fmt;
 
 use crate::error::Result;
 use crate::import::{Causality, Value, ValueKind};
-use crate::observer::{EndReason, Observer, Point, RunEnd, RunSetup, Slot};
+use crate::observer::{EndReason, Observer, Point, Role, RunEnd, RunSetup, Slot};
 use crate::time::format_seconds;
 
 /// The range of one Real output over the recorded points.
@@ -45,6 +45,9 @@ pub struct Summary {
     pub connected: bool,
     /// The outputs followed, in the order of the instances and their variables.
     pub outputs: Vec<OutputRange>,
+    /// How the run's times were chosen, where that is worth saying
+    /// ([`RunSetup::notes`]).
+    pub notes: Vec<String>,
 }
 
 /// Accumulates a [`Summary`] while the run is recorded.
@@ -70,7 +73,13 @@ impl SummaryObserver {
 fn followed_outputs(setup: &RunSetup) -> (bool, Vec<OutputRange>) {
     let connected = !setup.connections.is_empty();
     let mut outputs = Vec::new();
-    for (i, instance) in setup.instances.iter().enumerate() {
+    // A signal source is not an FMU: its columns are the inputs they feed.
+    let fmus = setup
+        .instances
+        .iter()
+        .enumerate()
+        .filter(|(_, instance)| instance.role == Role::Fmu);
+    for (i, instance) in fmus {
         for (position, v) in instance.recorded_variables().enumerate() {
             let slot = Slot {
                 instance: i,
@@ -103,6 +112,7 @@ impl Observer for SummaryObserver {
             end: None,
             connected,
             outputs,
+            notes: setup.notes.clone(),
         });
         Ok(())
     }
@@ -159,6 +169,9 @@ impl fmt::Display for Summary {
         match &self.end {
             Some(reason) => writeln!(f, "ended:         {reason}")?,
             None => writeln!(f, "ended:         not yet")?,
+        }
+        for note in &self.notes {
+            writeln!(f, "note:          {note}")?;
         }
         let heading = if self.connected {
             "connected Real outputs"

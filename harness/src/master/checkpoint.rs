@@ -94,22 +94,36 @@ impl Simulation {
     }
 
     /// The resolved scenario (overrides folded into the start values) with every FMU
-    /// path absolute, as TOML: what a state file records, so that it can be resumed
+    /// and input file path absolute, as TOML: what a state file records, so that it can be resumed
     /// from any directory.
     pub fn state_scenario_toml(&self) -> String {
         let mut scenario = self.resolved.clone();
-        for entry in scenario.fmus.values_mut() {
-            let joined = scenario.base_dir.join(&entry.path);
-            entry.path = std::fs::canonicalize(&joined)
+        let absolute = |path: &std::path::Path| {
+            let joined = scenario.base_dir.join(path);
+            std::fs::canonicalize(&joined)
                 .or_else(|_| std::path::absolute(&joined))
-                .unwrap_or(joined);
+                .unwrap_or(joined)
+        };
+        let fmus: Vec<_> = scenario.fmus.values().map(|e| absolute(&e.path)).collect();
+        let inputs: Vec<_> = scenario
+            .inputs
+            .values()
+            .map(|e| absolute(&e.path))
+            .collect();
+        for (entry, path) in scenario.fmus.values_mut().zip(fmus) {
+            entry.path = path;
+        }
+        for (entry, path) in scenario.inputs.values_mut().zip(inputs) {
+            entry.path = path;
         }
         scenario.to_toml()
     }
 
     /// Called after the record at `t_k`: saves the states if `k` is the save point.
     pub(super) fn save_if_due(&mut self) -> Result<()> {
-        if self.checkpoint.at != Some(self.k) {
+        // On the grid only: a point where a step was cut at an input event has the
+        // `k` of the grid point before it.
+        if self.checkpoint.at != Some(self.k) || self.off_grid_ns.is_some() {
             return Ok(());
         }
         let mut instances = Vec::with_capacity(self.instances.len());
@@ -122,6 +136,7 @@ impl Simulation {
         }
         self.checkpoint.saved = Some(SavedStates {
             point: self.k,
+            sequence: self.k + self.cuts,
             time_ns: self.time_ns(),
             instances,
         });
@@ -210,6 +225,7 @@ impl Simulation {
         }
         result.map_err(|e| at_time(e, saved.time_ns))?;
         self.k = saved.point;
+        self.cuts = saved.sequence.saturating_sub(saved.point);
         Ok(())
     }
 }

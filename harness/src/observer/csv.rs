@@ -1,7 +1,11 @@
 //! The CSV observer: one row per communication point.
 //!
-//! The header is `time,<instance>.<variable>,...`; `time` is the exact decimal number
-//! of seconds of `t_k`; Reals are written in the shortest text that reads back as the
+//! The header is `time,<instance>.<variable>,...`, every input and output of every
+//! FMU (a signal source's columns are the inputs they feed), or the scenario's
+//! `record` in its order. For one FMU on its own ([`CsvWriter::single_fmu`]) it is
+//! `time,<variable>,...` with the FMU's outputs in modelDescription order, as fmusim
+//! and FMPy write results and as the Reference FMUs' result files are. `time` is the
+//! exact decimal number of seconds of `t_k`; Reals are written in the shortest text that reads back as the
 //! same `f64` (Float32 as the same `f32`), integers of every width exactly, Booleans
 //! as `true`/`false`, Strings quoted as RFC 4180 says, Binary as lowercase hex. An
 //! FMI 3.0 array is one column: its elements, row-major, separated by spaces (the
@@ -10,8 +14,9 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use super::{Observer, Point, RunEnd, RunSetup, push_hex, push_json_value};
+use super::{Observer, Point, Role, RunEnd, RunSetup, Slot, push_hex, push_json_value};
 use crate::error::{Error, Result};
+use crate::import::Causality;
 use crate::import::Value;
 use crate::output::OutputFile;
 use crate::time::format_seconds;
@@ -25,6 +30,10 @@ pub struct CsvWriter<W: Write = OutputFile> {
     /// What finishing does with the output, told whether a point was recorded.
     complete: fn(&mut W, bool) -> Result<()>,
     recorded: bool,
+    /// Bare names and the outputs only, for one FMU on its own.
+    single_fmu: bool,
+    /// The columns after `time`, once started.
+    slots: Vec<Slot>,
 }
 
 impl CsvWriter<OutputFile> {
@@ -47,7 +56,16 @@ impl<W: Write> CsvWriter<W> {
             line: Vec::with_capacity(256),
             complete: |_, _| Ok(()),
             recorded: false,
+            single_fmu: false,
+            slots: Vec::new(),
         }
+    }
+
+    /// Columns as for one FMU on its own: bare variable names, and by default the
+    /// FMU's outputs (see the [module documentation](self)).
+    pub fn single_fmu(mut self) -> Self {
+        self.single_fmu = true;
+        self
     }
 
     /// Flushes and returns the underlying writer.
@@ -93,11 +111,24 @@ fn push_array(line: &mut Vec<u8>, items: &[Value]) {
 
 impl<W: Write> Observer for CsvWriter<W> {
     fn start(&mut self, setup: &RunSetup) -> Result<()> {
+        let single = self.single_fmu;
+        self.slots = setup.selected_slots(|instance| instance.role == Role::Fmu);
+        if single && setup.selection.is_none() {
+            self.slots.retain(|slot| {
+                let instance = &setup.instances[slot.instance];
+                let v = &instance.model_description.variables[instance.recorded[slot.position]];
+                v.causality == Causality::Output
+            });
+        }
         self.line.clear();
         self.line.extend_from_slice(b"time");
-        for instance in &setup.instances {
-            for v in instance.recorded_variables() {
-                self.line.push(b',');
+        for slot in &self.slots {
+            let instance = &setup.instances[slot.instance];
+            let v = &instance.model_description.variables[instance.recorded[slot.position]];
+            self.line.push(b',');
+            if single {
+                push_field(&mut self.line, &v.name);
+            } else {
                 push_field(&mut self.line, &format!("{}.{}", instance.name, v.name));
             }
         }
@@ -108,7 +139,8 @@ impl<W: Write> Observer for CsvWriter<W> {
         self.recorded = true;
         self.line
             .extend_from_slice(format_seconds(point.time_ns).as_bytes());
-        for value in point.values.iter().flatten() {
+        for slot in &self.slots {
+            let value = &point.values[slot.instance][slot.position];
             self.line.push(b',');
             match value {
                 Value::String(s) => push_field(&mut self.line, s),

@@ -434,7 +434,12 @@ pub const MCAP_LIBRARY: &str = concat!("cosim ", env!("CARGO_PKG_VERSION"));
 
 struct Channel {
     id: u16,
-    /// For each recorded variable, pre-rendered: `"name":` (JSON) or its field key
+    /// The instance whose values it carries.
+    instance: usize,
+    /// The positions of its values in the instance's record, when the run records a
+    /// selection; `None`: all of them, in order.
+    positions: Option<Vec<usize>>,
+    /// For each variable it carries, pre-rendered: `"name":` (JSON) or its field key
     /// (protobuf).
     keys: Vec<Vec<u8>>,
 }
@@ -623,23 +628,69 @@ impl<W: Write + Seek> McapWriter<W> {
     }
 }
 
+/// One message of a channel: each key followed by its value.
+#[inline]
+fn encode<'a>(
+    buffer: &mut Vec<u8>,
+    encoding: Encoding,
+    keys: &[Vec<u8>],
+    values: impl Iterator<Item = &'a Value>,
+) {
+    match encoding {
+        Encoding::Json => {
+            buffer.push(b'{');
+            for (i, (key, value)) in keys.iter().zip(values).enumerate() {
+                if i > 0 {
+                    buffer.push(b',');
+                }
+                buffer.extend_from_slice(key);
+                push_json_value(buffer, value);
+            }
+            buffer.push(b'}');
+        }
+        Encoding::Protobuf => {
+            for (key, value) in keys.iter().zip(values) {
+                push_protobuf_value(buffer, key, value);
+            }
+        }
+    }
+}
+
 impl<W: Write + Seek> Observer for McapWriter<W> {
     fn start(&mut self, setup: &RunSetup) -> Result<()> {
         self.time_origin_ns = setup.grid.start_ns.min(0);
         let no_metadata = BTreeMap::new();
         let mut channels = Vec::new();
         let encoding = self.encoding;
-        for instance in &setup.instances {
+        for (index, instance) in setup.instances.iter().enumerate() {
             let model = &instance.model_description;
+            // With a selection, the instance's selected variables in the order given
+            // (an instance with none gets no channel).
+            let positions: Option<Vec<usize>> = setup.selection.as_ref().map(|slots| {
+                slots
+                    .iter()
+                    .filter(|slot| slot.instance == index)
+                    .map(|slot| slot.position)
+                    .collect()
+            });
+            if positions.as_ref().is_some_and(Vec::is_empty) {
+                continue;
+            }
+            let variables: Vec<&ScalarVariable> = match &positions {
+                None => instance.recorded_variables().collect(),
+                Some(positions) => positions
+                    .iter()
+                    .map(|&p| &model.variables[instance.recorded[p]])
+                    .collect(),
+            };
             let (schema_name, schema_encoding, schema) = match encoding {
                 Encoding::Json => (
                     model.model_name.clone(),
                     "jsonschema",
-                    instance_json_schema(model, instance.recorded_variables()).into_bytes(),
+                    instance_json_schema(model, variables.iter().copied()).into_bytes(),
                 ),
                 Encoding::Protobuf => {
-                    let (name, data) =
-                        instance_protobuf_schema(model, instance.recorded_variables());
+                    let (name, data) = instance_protobuf_schema(model, variables.iter().copied());
                     (name, "protobuf", data)
                 }
             };
@@ -656,7 +707,7 @@ impl<W: Write + Seek> Observer for McapWriter<W> {
                 });
             let id = result.map_err(|e| self.mcap_error(e))?;
             let keys = (1..)
-                .zip(instance.recorded_variables())
+                .zip(variables)
                 .map(|(number, v)| match encoding {
                     Encoding::Json => {
                         let mut key = serde_json::to_vec(&v.name).unwrap_or_default();
@@ -666,7 +717,12 @@ impl<W: Write + Seek> Observer for McapWriter<W> {
                     Encoding::Protobuf => protobuf_key(number, v),
                 })
                 .collect();
-            channels.push(Channel { id, keys });
+            channels.push(Channel {
+                id,
+                instance: index,
+                positions,
+                keys,
+            });
         }
         self.channels = channels;
         let writer = self.writer()?;
@@ -695,25 +751,17 @@ impl<W: Write + Seek> Observer for McapWriter<W> {
     fn record(&mut self, point: &Point<'_>) -> Result<()> {
         self.recorded = true;
         let mut buffer = std::mem::take(&mut self.buffer);
-        for (channel, values) in self.channels.iter().zip(point.values) {
+        for channel in &self.channels {
+            let values = &point.values[channel.instance];
             buffer.clear();
-            match self.encoding {
-                Encoding::Json => {
-                    buffer.push(b'{');
-                    for (i, (key, value)) in channel.keys.iter().zip(values).enumerate() {
-                        if i > 0 {
-                            buffer.push(b',');
-                        }
-                        buffer.extend_from_slice(key);
-                        push_json_value(&mut buffer, value);
-                    }
-                    buffer.push(b'}');
-                }
-                Encoding::Protobuf => {
-                    for (key, value) in channel.keys.iter().zip(values) {
-                        push_protobuf_value(&mut buffer, key, value);
-                    }
-                }
+            match &channel.positions {
+                None => encode(&mut buffer, self.encoding, &channel.keys, values.iter()),
+                Some(positions) => encode(
+                    &mut buffer,
+                    self.encoding,
+                    &channel.keys,
+                    positions.iter().map(|&p| &values[p]),
+                ),
             }
             let header = mcap::records::MessageHeader {
                 channel_id: channel.id,

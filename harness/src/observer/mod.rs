@@ -38,6 +38,12 @@ pub struct RunSetup {
     /// Facts about the run for the record: `scenario` (the resolved scenario as
     /// TOML), `harness_version`, and `guid.<instance>` for every instance.
     pub metadata: BTreeMap<String, String>,
+    /// What the files should hold when the scenario says (`record`): slots in the order
+    /// given; `None`: every recorded variable.
+    pub selection: Option<Vec<Slot>>,
+    /// What a summary should say about how the run's times were chosen (a stop time
+    /// the FMU did not give, a last step it could not shorten).
+    pub notes: Vec<String>,
 }
 
 impl RunSetup {
@@ -55,11 +61,45 @@ impl RunSetup {
                 name: name.to_string(),
                 recorded: (0..model_description.variables.len()).collect(),
                 model_description: Arc::new(model_description),
+                role: Role::Fmu,
             }],
             connections: Vec::new(),
             metadata: BTreeMap::new(),
+            selection: None,
+            notes: Vec::new(),
         }
     }
+
+    /// The slots the files should hold, in order: the [`selection`](Self::selection),
+    /// or every recorded variable of every instance for which `all` says yes.
+    pub fn selected_slots(&self, all: impl Fn(&InstanceSetup) -> bool) -> Vec<Slot> {
+        match &self.selection {
+            Some(slots) => slots.clone(),
+            None => self
+                .instances
+                .iter()
+                .enumerate()
+                .filter(|(_, instance)| all(instance))
+                .flat_map(|(i, instance)| {
+                    (0..instance.recorded.len()).map(move |position| Slot {
+                        instance: i,
+                        position,
+                    })
+                })
+                .collect(),
+        }
+    }
+}
+
+/// What an instance of a run is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// An FMU.
+    Fmu,
+    /// A signal source: an input file, one "output" per column it feeds. Its
+    /// model description is made up: its variables are those columns, typed as the
+    /// inputs they feed.
+    Source,
 }
 
 /// One instance and the variables recorded for it.
@@ -70,8 +110,11 @@ pub struct InstanceSetup {
     /// Its model description.
     pub model_description: Arc<ModelDescription>,
     /// Indices (into `model_description.variables`) of the recorded variables: every
-    /// input and output, in document order.
+    /// input and output, in document order, then the other variables the scenario's
+    /// `record` names.
     pub recorded: Vec<usize>,
+    /// An FMU or a signal source.
+    pub role: Role,
 }
 
 impl InstanceSetup {
@@ -109,7 +152,8 @@ pub struct RecordedConnection {
 /// The values at one communication point.
 #[derive(Debug, Clone, Copy)]
 pub struct Point<'a> {
-    /// `k`, counting from 0.
+    /// The point's sequence number, counting from 0 at the start time: `k` on the
+    /// grid, plus the points before it where a step was cut at an input event.
     pub index: u64,
     /// `t_k` in nanoseconds.
     pub time_ns: i64,
