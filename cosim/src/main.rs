@@ -120,23 +120,43 @@ enum Command {
 /// Options of `cosim run`.
 #[derive(Debug, clap::Args)]
 struct RunArgs {
-    /// Scenario file (TOML). Relative FMU paths in it resolve against its directory.
-    scenario: Option<PathBuf>,
-    /// Where to write the MCAP log (its directory is created).
-    #[arg(long, value_name = "FILE.mcap", default_value = "out/run.mcap")]
-    out: PathBuf,
-    /// Also write every communication point as CSV.
+    /// What to run: a scenario file (TOML; relative paths in it resolve against its
+    /// directory), or one FMU on its own (any file that is a zip archive), with its
+    /// DefaultExperiment. Without it, the built-in default scenario.
+    #[arg(value_name = "SCENARIO.toml|MODEL.fmu")]
+    target: Option<PathBuf>,
+    /// Where to write the MCAP log (its directory is created) [default: out/run.mcap].
+    #[arg(long, value_name = "FILE.mcap", conflicts_with = "no_mcap")]
+    out: Option<PathBuf>,
+    /// Write no MCAP log (for runs that need only --csv, or only the summary).
+    #[arg(long)]
+    no_mcap: bool,
+    /// Also write every communication point as CSV (one FMU on its own: `time` and its
+    /// outputs by bare name, as fmusim and FMPy write results).
     #[arg(long, value_name = "FILE.csv")]
     csv: Option<PathBuf>,
+    /// Record only these variables, in this order, in the MCAP and CSV files (any
+    /// variable: locals and parameters too; bare names for one FMU, INSTANCE.VAR in a
+    /// scenario). One name per flag, repeatable.
+    #[arg(long = "record", value_name = "NAME")]
+    record: Vec<String>,
+    /// Feed the FMU's inputs from a CSV time series (one FMU on its own): a header of
+    /// names, the first column the time; each column sets the input (or tunable
+    /// parameter) of its name, interpolated linearly if continuous, else held.
+    #[arg(long, value_name = "FILE.csv")]
+    input_file: Option<PathBuf>,
     /// The encoding of the instances' MCAP messages: `json` (with a JSON Schema,
     /// the default) or `protobuf` (with a FileDescriptorSet; smaller and cheaper
     /// to write). Foxglove decodes both.
     #[arg(long, value_name = "NAME", default_value = "json", value_parser = ["json", "protobuf"])]
     encoding: String,
     /// Override a start value, parsed by the variable's declared type
-    /// (e.g. `--set controller.nonlinear=false`). Repeatable.
+    /// (e.g. `--set controller.nonlinear=false`; for one FMU, the bare name). Repeatable.
     #[arg(long = "set", value_name = "INSTANCE.VAR=VALUE")]
     set: Vec<String>,
+    /// Override the start time, seconds (may be negative).
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    start_time: Option<String>,
     /// Override the stop time, seconds.
     #[arg(long, value_name = "S", allow_hyphen_values = true)]
     stop_time: Option<String>,
@@ -161,6 +181,137 @@ struct RunArgs {
     /// point on; the MCAP holds the points from there.
     #[arg(long, value_name = "FILE")]
     resume: Option<PathBuf>,
+}
+
+/// What `cosim run` runs, and the files it reads for it (for the check that no
+/// output overwrites one).
+struct RunTarget {
+    scenario: Scenario,
+    inputs: Vec<(String, PathBuf)>,
+}
+
+/// The scenario `cosim run` was asked for: a scenario file, one FMU on its own (a zip
+/// archive, whatever its name), the saved scenario of `--resume`, or the built-in one;
+/// with the command line's times, start values, input file and record list applied.
+fn run_target(args: &RunArgs) -> Result<RunTarget> {
+    let time = |option: &'static str, text: &Option<String>| -> harness::Result<Option<f64>> {
+        text.as_deref().map(|t| parse_time(option, t)).transpose()
+    };
+    let times = harness::scenario::SingleFmuTimes {
+        start: time("--start-time", &args.start_time)?,
+        stop: time("--stop-time", &args.stop_time)?,
+        step: time("--step", &args.step)?,
+    };
+    let fmu = match &args.target {
+        Some(path) => harness::scenario::is_zip_archive(path)?,
+        None => false,
+    };
+    let mut inputs = Vec::new();
+    let mut scenario = match (&args.target, &args.resume) {
+        (Some(path), _) if fmu => {
+            let (md, _) = harness::import::inspect(path, &Limits::default())?;
+            let mut scenario = Scenario::for_fmu(path, &md, times)?;
+            if let Some(file) = &args.input_file {
+                scenario.add_input_file(file, &md)?;
+            }
+            let instance = scenario.fmus.keys().next().cloned().unwrap_or_default();
+            for arg in &args.set {
+                scenario.overrides.push(bare_override(arg, &instance, &md)?);
+            }
+            for name in &args.record {
+                scenario.record.push(bare_name(name, &instance, &md));
+            }
+            scenario
+        }
+        (Some(path), _) => {
+            let text_error = |e: Error| match e {
+                Error::Io { source, .. } if source.kind() == std::io::ErrorKind::InvalidData => {
+                    Error::Argument {
+                        option: "run",
+                        value: path.display().to_string(),
+                        message: "is neither an FMU (a zip archive) nor a scenario file (TOML \
+                                  text)"
+                            .to_string(),
+                    }
+                }
+                other => other,
+            };
+            let scenario = Scenario::from_file(path).map_err(text_error)?;
+            inputs.push(("the scenario".to_string(), path.clone()));
+            scenario
+        }
+        // --set, --stop-time or --step with --resume apply to the saved scenario,
+        // whose FMUs are wherever the saved run found them.
+        (None, Some(file)) => harness::state_file::StateFile::read(file)?.scenario(file)?,
+        (None, None) => an_choi::scenario::builtin(),
+    };
+    if !fmu {
+        if let Some(file) = &args.input_file {
+            return Err(Error::Argument {
+                option: "--input-file",
+                value: file.display().to_string(),
+                message: "feeds one FMU run on its own (`cosim run MODEL.fmu --input-file \
+                          FILE`); a scenario names its signal sources in [inputs.<name>]"
+                    .to_string(),
+            }
+            .into());
+        }
+        for arg in &args.set {
+            scenario.overrides.push(Override::parse(arg)?);
+        }
+        if let Some(t) = times.start {
+            scenario.start_time = t;
+        }
+        if let Some(t) = times.stop {
+            scenario.stop_time = t;
+        }
+        if let Some(h) = times.step {
+            scenario.step = h;
+        }
+        if !args.record.is_empty() {
+            scenario.record = args.record.clone();
+        }
+    }
+    inputs.extend(scenario_inputs(&scenario, None));
+    for name in scenario.inputs.keys() {
+        if let Some(path) = scenario.input_path(name) {
+            inputs.push((format!("the input file of `{name}`"), path));
+        }
+    }
+    if let Some(file) = &args.resume {
+        inputs.push(("the state file of --resume".to_string(), file.clone()));
+    }
+    Ok(RunTarget { scenario, inputs })
+}
+
+/// A variable of a single FMU named on the command line: its bare name, or
+/// `INSTANCE.NAME` with the instance prefix (a bare name is tried first, as FMI names
+/// may contain dots). Returns `INSTANCE.NAME`.
+fn bare_name(name: &str, instance: &str, md: &harness::ModelDescription) -> String {
+    match name
+        .strip_prefix(instance)
+        .and_then(|r| r.strip_prefix('.'))
+    {
+        Some(rest) if md.variable(name).is_none() => format!("{instance}.{rest}"),
+        _ => format!("{instance}.{name}"),
+    }
+}
+
+/// `--set NAME=VALUE` for a single FMU (see [`bare_name`]).
+fn bare_override(arg: &str, instance: &str, md: &harness::ModelDescription) -> Result<Override> {
+    let (name, _) = arg.split_once('=').ok_or_else(|| Error::Argument {
+        option: "--set",
+        value: arg.to_string(),
+        message: "expected NAME=VALUE".to_string(),
+    })?;
+    let qualified = bare_name(name.trim(), instance, md);
+    let (_, variable) = qualified.split_once('.').unwrap_or_default();
+    let (_, text) = arg.split_once('=').unwrap_or_default();
+    Ok(Override {
+        instance: instance.to_string(),
+        variable: variable.to_string(),
+        text: text.to_string(),
+    })
 }
 
 /// Prints FMU warnings to stderr as they happen (errors end the run and are
@@ -336,19 +487,24 @@ fn check_outputs(outputs: &[(&str, &Path)], inputs: &[(String, PathBuf)]) -> har
 }
 
 fn run(args: RunArgs) -> Result<RunOutcome> {
+    let RunTarget { scenario, inputs } = run_target(&args)?;
     let RunArgs {
-        scenario: scenario_path,
+        target,
         out,
+        no_mcap,
         csv,
         encoding,
         set,
+        start_time,
         stop_time,
         step,
         save_state,
         at,
         resume,
+        ..
     } = args;
     let encoding = Encoding::parse(&encoding).unwrap_or_default();
+    let out = (!no_mcap).then(|| out.unwrap_or_else(|| PathBuf::from("out/run.mcap")));
     // From here on SIGINT, SIGTERM and SIGHUP stop the run cleanly, also while the
     // FMUs load: what was unpacked is removed on the way out.
     let stop = Arc::new(AtomicBool::new(false));
@@ -359,28 +515,13 @@ fn run(args: RunArgs) -> Result<RunOutcome> {
             .then(|| caught.load(Ordering::SeqCst) as i32)
     };
     // With --resume, a scenario on the command line must match the saved one.
-    let given = scenario_path.is_some() || !set.is_empty() || stop_time.is_some() || step.is_some();
-    let mut scenario = match (&scenario_path, &resume) {
-        (Some(path), _) => Scenario::from_file(path)?,
-        // --set, --stop-time or --step with --resume apply to the saved scenario,
-        // whose FMUs are wherever the saved run found them.
-        (None, Some(file)) => harness::state_file::StateFile::read(file)?.scenario(file)?,
-        (None, None) => an_choi::scenario::builtin(),
-    };
-    for arg in &set {
-        scenario.overrides.push(Override::parse(arg)?);
-    }
-    if let Some(text) = &stop_time {
-        scenario.stop_time = parse_time("--stop-time", text)?;
-    }
-    if let Some(text) = &step {
-        scenario.step = parse_time("--step", text)?;
-    }
-    let mut inputs = scenario_inputs(&scenario, scenario_path.as_deref());
-    if let Some(file) = &resume {
-        inputs.push(("the state file of --resume".to_string(), file.clone()));
-    }
-    let mut outputs = vec![("--out", out.as_path())];
+    let given = target.is_some()
+        || !set.is_empty()
+        || start_time.is_some()
+        || stop_time.is_some()
+        || step.is_some();
+    let mut outputs: Vec<(&str, &Path)> = Vec::new();
+    outputs.extend(out.as_deref().map(|o| ("--out", o)));
     outputs.extend(csv.as_deref().map(|c| ("--csv", c)));
     outputs.extend(save_state.as_deref().map(|s| ("--save-state", s)));
     check_outputs(&outputs, &inputs)?;
@@ -430,8 +571,15 @@ fn run(args: RunArgs) -> Result<RunOutcome> {
     }
     simulation.set_stop_flag(Arc::clone(&stop));
 
-    let mut mcap = McapWriter::create_with(&out, encoding)?;
-    let mut csv_writer = csv.as_deref().map(CsvWriter::create).transpose()?;
+    let mut mcap = out
+        .as_deref()
+        .map(|out| McapWriter::create_with(out, encoding))
+        .transpose()?;
+    let single_fmu = simulation.scenario().single_fmu;
+    let mut csv_writer = csv
+        .as_deref()
+        .map(|path| CsvWriter::create(path).map(|w| if single_fmu { w.single_fmu() } else { w }))
+        .transpose()?;
     let mut summary = SummaryObserver::new();
     // The study's own lines, for the study's scenarios only.
     let mut pendulum =
@@ -439,7 +587,10 @@ fn run(args: RunArgs) -> Result<RunOutcome> {
     let mut warnings = WarningPrinter;
     let mut progress = std::io::stderr().is_terminal().then(Progress::new);
 
-    let mut observers: Vec<&mut dyn Observer> = vec![&mut mcap, &mut summary, &mut warnings];
+    let mut observers: Vec<&mut dyn Observer> = vec![&mut summary, &mut warnings];
+    if let Some(m) = mcap.as_mut() {
+        observers.push(m);
+    }
     if let Some(c) = csv_writer.as_mut() {
         observers.push(c);
     }
@@ -490,11 +641,16 @@ fn run(args: RunArgs) -> Result<RunOutcome> {
         }
     }
     let end = result?;
-    let mut written = vec![out.display().to_string()];
-    if let Some(c) = &csv {
-        written.push(c.display().to_string());
+    let written: Vec<String> = out
+        .iter()
+        .chain(&csv)
+        .map(|p| p.display().to_string())
+        .collect();
+    if written.is_empty() {
+        outln!("{} points (no file written: --no-mcap)", end.points);
+    } else {
+        outln!("wrote {} ({} points)", written.join(" and "), end.points);
     }
-    outln!("wrote {} ({} points)", written.join(" and "), end.points);
     if let Some(note) = saved_note {
         outln!("{note}");
     }
@@ -510,7 +666,10 @@ fn run(args: RunArgs) -> Result<RunOutcome> {
 
 fn info(fmu: PathBuf) -> Result<()> {
     use std::io::Write as _;
-    let (md, platforms) = harness::import::inspect(&fmu, &Limits::default())?;
+    let (md, platforms, warnings) = harness::import::inspect_warnings(&fmu, &Limits::default())?;
+    for warning in warnings {
+        eprintln!("warning: {}: {warning}", fmu.display());
+    }
     // A closed stdout ends the listing quietly, as for `out!`.
     let mut stdout = std::io::stdout().lock();
     let _ = harness::info::write_description(&md, &platforms, &mut stdout)

@@ -357,7 +357,7 @@ fn inputs_that_are_not_files_are_refused_at_once() {
     mkfifo(&toml);
     let err = one_line_error(&cosim_within(&["run", arg(&toml)], limit));
     assert!(
-        err.contains("is a FIFO (named pipe), not a scenario file"),
+        err.contains("is a FIFO (named pipe), not an .fmu file or a scenario file"),
         "{err}"
     );
     let err = one_line_error(&cosim_within(&["info", "/dev/zero"], limit));

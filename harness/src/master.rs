@@ -1060,6 +1060,24 @@ impl Simulation {
             o.start(&self.setup)?;
         }
         let start_ns = self.grid.start_ns;
+        // What loading accepted but is worth saying, as warnings of the instance.
+        for slave in &self.slaves {
+            for warning in slave.fmu.warnings() {
+                let message = LogMessage {
+                    status: Status::Warning,
+                    category: "cosim".to_string(),
+                    message: format!("{}: {warning}", slave.fmu.path().display()),
+                };
+                let entry = LogEntry {
+                    time_ns: start_ns,
+                    instance: &slave.name,
+                    message: &message,
+                };
+                for o in observers.iter_mut() {
+                    o.log(&entry)?;
+                }
+            }
+        }
         let result = self.initialize();
         if result.is_err() {
             self.phase = Phase::Ended;

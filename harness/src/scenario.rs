@@ -319,6 +319,42 @@ pub struct CheckedScenario {
     pub notes: Vec<String>,
 }
 
+/// The times of a run of one FMU on its own: each `None` is taken from the FMU's
+/// `DefaultExperiment` (see [`Scenario::for_fmu`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SingleFmuTimes {
+    /// Start time, s.
+    pub start: Option<f64>,
+    /// Stop time, s.
+    pub stop: Option<f64>,
+    /// Communication step, s.
+    pub step: Option<f64>,
+}
+
+/// How many communication steps a run of one FMU takes when neither the FMU nor the
+/// command line gives a step: fmusim's rule, `(stop - start) / 500`.
+pub const DEFAULT_STEPS: i64 = 500;
+
+/// Whether the file at `path` is a zip archive (an FMU), by its first bytes,
+/// whatever its name; a file that is not is a scenario. Refuses what is not a regular
+/// file.
+pub fn is_zip_archive(path: &Path) -> Result<bool> {
+    use std::io::Read as _;
+    let mut file = crate::import::open_input(path, "an .fmu file or a scenario file")?;
+    let mut magic = [0u8; 4];
+    let mut read = 0;
+    while read < magic.len() {
+        match file.read(&mut magic[read..]) {
+            Ok(0) => break,
+            Ok(n) => read += n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(Error::io(path, e)),
+        }
+    }
+    // A local file header, or the end record of an empty archive.
+    Ok(read == 4 && (magic == *b"PK\x03\x04" || magic == *b"PK\x05\x06"))
+}
+
 /// Best match for a misspelled `name` among `candidates`, as `" (did you mean `x`?)"`.
 pub fn did_you_mean<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> String {
     let lower = name.to_lowercase();
@@ -402,6 +438,140 @@ impl Scenario {
         scenario.base_dir = base_dir.to_owned();
         scenario.source = source.to_owned();
         Ok(scenario)
+    }
+
+    /// The scenario of one FMU on its own, as `cosim run MODEL.fmu` (and `fmusim
+    /// MODEL.fmu`, `fmpy simulate MODEL.fmu`) runs it: one instance named after the
+    /// model's `modelIdentifier`, the times from `times` or else the FMU's
+    /// `DefaultExperiment`, `single_fmu` set. Without a stop time the run lasts 1 s;
+    /// without a step it takes [`DEFAULT_STEPS`] steps (rounded to whole nanoseconds),
+    /// as fmusim does; each is noted for the summary. `fmu` is used as given.
+    pub fn for_fmu(fmu: &Path, md: &ModelDescription, times: SingleFmuTimes) -> Result<Scenario> {
+        let name = md
+            .co_simulation
+            .as_ref()
+            .map(|cs| cs.model_identifier.clone())
+            .or_else(|| {
+                md.model_exchange
+                    .as_ref()
+                    .map(|me| me.model_identifier.clone())
+            })
+            .ok_or_else(|| Error::Unsupported {
+                fmu: fmu.to_owned(),
+                reason: "declares neither Co-Simulation nor Model Exchange".to_string(),
+            })?;
+        let de = md.default_experiment.unwrap_or_default();
+        let nanos = |what: &str, seconds: f64| -> Result<i64> {
+            time::seconds_to_nanos(seconds)
+                .ok()
+                .and_then(|ns| i64::try_from(ns).ok())
+                .ok_or_else(|| {
+                    Error::scenario(
+                        what,
+                        format!(
+                            "{} s is not a whole number of nanoseconds in range",
+                            time::display_seconds(seconds)
+                        ),
+                    )
+                })
+        };
+        let mut notes = Vec::new();
+        let start = match times.start {
+            Some(t) => nanos("--start-time", t)?,
+            None => nanos("DefaultExperiment startTime", de.start_time.unwrap_or(0.0))?,
+        };
+        let stop = match (times.stop, de.stop_time) {
+            (Some(t), _) => nanos("--stop-time", t)?,
+            (None, Some(t)) => nanos("DefaultExperiment stopTime", t)?,
+            (None, None) => {
+                let stop = start.saturating_add(time::NANOS_PER_SECOND as i64);
+                notes.push(format!(
+                    "the FMU gives no stop time: the run lasts 1 s, to t = {} s, as fmusim and \
+                     FMPy do (--stop-time chooses another)",
+                    time::format_seconds(stop)
+                ));
+                stop
+            }
+        };
+        let step = match (times.step, de.step_size) {
+            (Some(h), _) => nanos("--step", h)?,
+            (None, Some(h)) => nanos("DefaultExperiment stepSize", h)?,
+            (None, None) => {
+                let span = stop.saturating_sub(start);
+                let step = ((span + DEFAULT_STEPS / 2) / DEFAULT_STEPS).max(1);
+                notes.push(format!(
+                    "the FMU gives no step size: (stop - start) / {DEFAULT_STEPS} = {} s, as \
+                     fmusim takes it (--step chooses another)",
+                    time::format_seconds(step)
+                ));
+                step
+            }
+        };
+        let text = format!(
+            "start_time = {}\nstop_time = {}\nstep = {}\nsingle_fmu = true\nfmus = {{}}\n",
+            time::to_seconds(start),
+            time::to_seconds(stop),
+            time::to_seconds(step)
+        );
+        let mut scenario = Scenario::from_toml_str(&text, Path::new("."), fmu)?;
+        scenario.fmus.insert(
+            name,
+            FmuEntry {
+                path: fmu.to_owned(),
+                start: BTreeMap::new(),
+                debug_logging: false,
+            },
+        );
+        scenario.notes = notes;
+        Ok(scenario)
+    }
+
+    /// Adds the CSV file at `path` as a signal source of a single-FMU scenario (`cosim
+    /// run MODEL.fmu --input-file FILE`, fmusim's `--input-file`, FMPy's `input=`): each
+    /// column feeds the FMU's input, or tunable parameter, of the same name. A column
+    /// that names neither is refused with its name and a "did you mean"; an input
+    /// without a column keeps its start value.
+    pub fn add_input_file(&mut self, path: &Path, md: &ModelDescription) -> Result<()> {
+        let instance = self.fmus.keys().next().cloned().unwrap_or_default();
+        let header = SignalHeader::read(path)?;
+        let settable = |v: &&ScalarVariable| {
+            v.causality == Causality::Input
+                || (v.causality == Causality::Parameter && v.variability == Variability::Tunable)
+        };
+        let source = if instance == "input" {
+            "input_file"
+        } else {
+            "input"
+        };
+        for column in &header.columns {
+            let Some((_, var)) = md.variable(column).filter(|(_, v)| settable(v)) else {
+                let candidates = md
+                    .variables
+                    .iter()
+                    .filter(settable)
+                    .map(|v| v.name.as_str());
+                return Err(Error::SignalFile {
+                    path: path.to_owned(),
+                    message: format!(
+                        "column `{column}` names no input or tunable parameter of {}{}",
+                        md.model_name,
+                        did_you_mean(column, candidates)
+                    ),
+                });
+            };
+            self.connections.push(Connection {
+                from: format!("{source}.{column}"),
+                to: format!("{instance}.{}", var.name),
+            });
+        }
+        self.inputs.insert(
+            source.to_string(),
+            InputEntry {
+                path: path.to_owned(),
+                interpolation: None,
+            },
+        );
+        Ok(())
     }
 
     /// The scenario as TOML (overrides not included).

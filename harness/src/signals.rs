@@ -22,7 +22,8 @@
 //!   that time on the second (the value at `t` is always the value *after* whatever
 //!   happens at `t`); a held column whose value changes from one row to the next is an
 //!   event at the second row's time too ([`SignalSource::next_event`]);
-//! - before the first row, the first row's value; after the last row, the last row's.
+//! - before the first row, the first row's value (as FMPy does; fmusim extrapolates a
+//!   continuous column from its first two rows); after the last row, the last row's.
 //!
 //! Row times are rounded to whole nanoseconds for events (two rows whose times round
 //! alike are one event); interpolation uses the times as written.
@@ -273,11 +274,14 @@ fn parse_cell(
     }
 }
 
-/// `v0 + slope (t - t0)`, with the slope computed first, as `numpy.interp` (FMPy's
-/// interpolation) computes it.
+/// The value at `t` on the line through `(t0, v0)` and `(t1, v1)`, computed as FMPy's
+/// `Input.interpolate` does (`w0 = (t1 - t) / (t1 - t0)`, `w1 = 1 - w0`,
+/// `w0 v0 + w1 v1`), so that the two set the same doubles. fmusim computes
+/// `v0 + (t - t0) (v1 - v0) / (t1 - t0)`, which can differ in the last bits.
 fn interpolate(t0: f64, v0: f64, t1: f64, v1: f64, t: f64) -> f64 {
-    let slope = (v1 - v0) / (t1 - t0);
-    slope * (t - t0) + v0
+    let w0 = (t1 - t) / (t1 - t0);
+    let w1 = 1.0 - w0;
+    w0 * v0 + w1 * v1
 }
 
 impl SignalSource {

@@ -75,21 +75,185 @@ fn safe_relative_path(name: &str) -> std::result::Result<PathBuf, &'static str> 
     Ok(path)
 }
 
-/// The first member name that appears twice in the archive's local headers, read
-/// in file order: the zip index keeps one entry per name, so it cannot say which.
-/// Only called once the index has said there is one.
-fn duplicated_member(fmu: &Path) -> Option<String> {
-    let mut reader = io::BufReader::new(File::open(fmu).ok()?);
-    let mut seen = std::collections::HashSet::new();
-    while let Ok(Some(mut entry)) = zip::read::read_zipfile_from_stream(&mut reader) {
-        let name = String::from_utf8_lossy(entry.name_raw()).into_owned();
-        if !seen.insert(name.clone()) {
-            return Some(name);
+/// One record of the central directory, as [`central_directory`] reads it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+struct CentralRecord {
+    name: String,
+    method: u16,
+    compressed_size: u64,
+    uncompressed_size: u64,
+    local_header: u64,
+}
+
+fn u16_at(b: &[u8], at: usize) -> Option<u16> {
+    Some(u16::from_le_bytes(b.get(at..at + 2)?.try_into().ok()?))
+}
+
+fn u32_at(b: &[u8], at: usize) -> Option<u32> {
+    Some(u32::from_le_bytes(b.get(at..at + 4)?.try_into().ok()?))
+}
+
+fn u64_at(b: &[u8], at: usize) -> Option<u64> {
+    Some(u64::from_le_bytes(b.get(at..at + 8)?.try_into().ok()?))
+}
+
+/// Every record of the archive's central directory, duplicates included: the `zip`
+/// crate keeps one entry per name (the last), so an archive with two members of one
+/// name is read here, by the format's own layout (the end record, its ZIP64 form, the
+/// 46-byte records with their ZIP64 extra fields). Only called when the `zip` crate has
+/// said there are duplicates.
+fn central_directory(file: &mut File) -> Option<Vec<CentralRecord>> {
+    use io::{Seek, SeekFrom};
+    let len = file.seek(SeekFrom::End(0)).ok()?;
+    // The end record is within the last 22 + 65 535 (comment) bytes.
+    let tail_len = len.min(22 + 65_535);
+    file.seek(SeekFrom::Start(len - tail_len)).ok()?;
+    let mut tail = vec![0u8; tail_len as usize];
+    file.read_exact(&mut tail).ok()?;
+    let end = (0..tail.len().saturating_sub(21))
+        .rev()
+        .find(|&i| u32_at(&tail, i) == Some(0x0605_4b50))?;
+    let mut count = u64::from(u16_at(&tail, end + 10)?);
+    let mut size = u64::from(u32_at(&tail, end + 12)?);
+    let mut offset = u64::from(u32_at(&tail, end + 16)?);
+    // ZIP64: the locator just before the end record points at the ZIP64 end record.
+    if end >= 20 && u32_at(&tail, end - 20) == Some(0x0706_4b50) {
+        let record = u64_at(&tail, end - 20 + 8)?;
+        file.seek(SeekFrom::Start(record)).ok()?;
+        let mut z = [0u8; 56];
+        file.read_exact(&mut z).ok()?;
+        if u32_at(&z, 0) == Some(0x0606_4b50) {
+            count = u64_at(&z, 32)?;
+            size = u64_at(&z, 40)?;
+            offset = u64_at(&z, 48)?;
         }
-        // Past the member's data, to the next local header.
-        io::copy(&mut entry, &mut io::sink()).ok()?;
     }
-    None
+    if size > len {
+        return None;
+    }
+    file.seek(SeekFrom::Start(offset)).ok()?;
+    let mut cd = vec![0u8; size as usize];
+    file.read_exact(&mut cd).ok()?;
+    let mut records = Vec::new();
+    let mut at = 0usize;
+    for _ in 0..count {
+        if u32_at(&cd, at)? != 0x0201_4b50 {
+            return None;
+        }
+        let method = u16_at(&cd, at + 10)?;
+        let mut compressed_size = u64::from(u32_at(&cd, at + 20)?);
+        let mut uncompressed_size = u64::from(u32_at(&cd, at + 24)?);
+        let name_len = usize::from(u16_at(&cd, at + 28)?);
+        let extra_len = usize::from(u16_at(&cd, at + 30)?);
+        let comment_len = usize::from(u16_at(&cd, at + 32)?);
+        let mut local_header = u64::from(u32_at(&cd, at + 42)?);
+        let name = String::from_utf8_lossy(cd.get(at + 46..at + 46 + name_len)?).into_owned();
+        // The ZIP64 extra field holds, in this order, the values set to all ones.
+        let extra = cd.get(at + 46 + name_len..at + 46 + name_len + extra_len)?;
+        let mut e = 0;
+        while e + 4 <= extra.len() {
+            let (id, n) = (u16_at(extra, e)?, usize::from(u16_at(extra, e + 2)?));
+            if id == 0x0001 {
+                let mut field = e + 4;
+                for value in [
+                    &mut uncompressed_size,
+                    &mut compressed_size,
+                    &mut local_header,
+                ] {
+                    if *value == u64::from(u32::MAX) {
+                        *value = u64_at(extra, field)?;
+                        field += 8;
+                    }
+                }
+            }
+            e += 4 + n;
+        }
+        records.push(CentralRecord {
+            name,
+            method,
+            compressed_size,
+            uncompressed_size,
+            local_header,
+        });
+        at += 46 + name_len + extra_len + comment_len;
+    }
+    Some(records)
+}
+
+/// The uncompressed bytes of one central-directory record (stored or deflated), read
+/// within `budget` bytes.
+fn record_bytes(file: &mut File, record: &CentralRecord, budget: u64) -> Option<Vec<u8>> {
+    use io::{Seek, SeekFrom};
+    if record.uncompressed_size > budget {
+        return None;
+    }
+    file.seek(SeekFrom::Start(record.local_header)).ok()?;
+    let mut header = [0u8; 30];
+    file.read_exact(&mut header).ok()?;
+    if u32_at(&header, 0)? != 0x0403_4b50 {
+        return None;
+    }
+    let skip = u64::from(u16_at(&header, 26)?) + u64::from(u16_at(&header, 28)?);
+    file.seek(SeekFrom::Current(skip as i64)).ok()?;
+    let data = (&mut *file).take(record.compressed_size);
+    let mut bytes = Vec::new();
+    match record.method {
+        0 => data.take(budget + 1).read_to_end(&mut bytes).ok()?,
+        8 => flate2::read::DeflateDecoder::new(data)
+            .take(budget + 1)
+            .read_to_end(&mut bytes)
+            .ok()?,
+        _ => return None,
+    };
+    (bytes.len() as u64 == record.uncompressed_size).then_some(bytes)
+}
+
+/// For an archive with two or more members of one name: accepted, with one warning
+/// per name, when every copy has the same bytes (the Reference FMUs' own CMake build
+/// writes each `extra/` member twice, and fmusim and FMPy run such FMUs); refused,
+/// naming the member, when two copies differ or cannot be compared.
+fn check_duplicates(fmu: &Path, limits: &Limits) -> Result<Vec<String>> {
+    let refuse = |member: String, reason| Error::UnsafeMember {
+        fmu: fmu.to_owned(),
+        member,
+        reason,
+    };
+    let mut file = File::open(fmu).map_err(|e| Error::io(fmu, e))?;
+    let records = central_directory(&mut file).ok_or_else(|| {
+        refuse(
+            "?".to_string(),
+            "the archive holds more than one member of one name, and its central directory cannot be read to compare them",
+        )
+    })?;
+    let mut warnings = Vec::new();
+    let mut done = std::collections::HashSet::new();
+    for (i, record) in records.iter().enumerate() {
+        let copies: Vec<&CentralRecord> = records[i..]
+            .iter()
+            .filter(|r| r.name == record.name)
+            .collect();
+        if copies.len() < 2 || !done.insert(record.name.clone()) {
+            continue;
+        }
+        let budget = limits.max_member_bytes;
+        let first = record_bytes(&mut file, record, budget);
+        let same = first.is_some()
+            && copies[1..]
+                .iter()
+                .all(|copy| record_bytes(&mut file, copy, budget) == first);
+        if !same {
+            return Err(refuse(
+                record.name.clone(),
+                "the archive holds more than one member of this name, with different contents",
+            ));
+        }
+        warnings.push(format!(
+            "the archive holds member `{}` {} times, with the same bytes; one copy is used",
+            record.name,
+            copies.len()
+        ));
+    }
+    Ok(warnings)
 }
 
 /// An archive whose central directory passed every check: its members, each with its
@@ -98,6 +262,8 @@ pub(crate) struct CheckedArchive {
     archive: zip::ZipArchive<io::BufReader<File>>,
     /// (index, name, relative path, is a directory)
     members: Vec<(usize, String, PathBuf, bool)>,
+    /// What was accepted but is worth saying (a member stored twice, the same bytes).
+    pub(crate) warnings: Vec<String>,
 }
 
 /// What an existing path that is not a regular file is, for messages.
@@ -195,13 +361,11 @@ pub(crate) fn open_checked(fmu: &Path, limits: &Limits) -> Result<CheckedArchive
             fmu: fmu.to_owned(),
             source,
         })?;
-    if archive.has_duplicate_names() {
-        return Err(Error::UnsafeMember {
-            fmu: fmu.to_owned(),
-            member: duplicated_member(fmu).unwrap_or_else(|| "?".to_string()),
-            reason: "the archive holds more than one member of this name",
-        });
-    }
+    let warnings = if archive.has_duplicate_names() {
+        check_duplicates(fmu, limits)?
+    } else {
+        Vec::new()
+    };
     if archive.len() > limits.max_members {
         return Err(Error::TooLarge {
             fmu: fmu.to_owned(),
@@ -257,15 +421,25 @@ pub(crate) fn open_checked(fmu: &Path, limits: &Limits) -> Result<CheckedArchive
         }
         members.push((index, name, relative, entry.is_dir()));
     }
-    Ok(CheckedArchive { archive, members })
+    Ok(CheckedArchive {
+        archive,
+        members,
+        warnings,
+    })
 }
 
 /// Extracts the archive at `fmu` into the existing directory `dest`, refusing anything
-/// unsafe. Returns the relative paths of the extracted files.
-pub(crate) fn extract(fmu: &Path, dest: &Path, limits: &Limits) -> Result<Vec<PathBuf>> {
+/// unsafe. Returns the relative paths of the extracted files, and the warnings of
+/// [`open_checked`].
+pub(crate) fn extract(
+    fmu: &Path,
+    dest: &Path,
+    limits: &Limits,
+) -> Result<(Vec<PathBuf>, Vec<String>)> {
     let CheckedArchive {
         mut archive,
         members: plan,
+        warnings,
     } = open_checked(fmu, limits)?;
     let mut written_total: u64 = 0;
     let mut files = Vec::new();
@@ -307,7 +481,7 @@ pub(crate) fn extract(fmu: &Path, dest: &Path, limits: &Limits) -> Result<Vec<Pa
         written_total += copied;
         files.push(relative);
     }
-    Ok(files)
+    Ok((files, warnings))
 }
 
 /// Reads one member of a checked archive into memory, within the member and total

@@ -205,6 +205,7 @@ pub struct UnpackedFmu {
     path: PathBuf,
     directory: tempfile::TempDir,
     model_description: ModelDescription,
+    warnings: Vec<String>,
 }
 
 /// Extracts `path` into a fresh temporary directory and parses its
@@ -218,7 +219,7 @@ pub fn unpack(path: &Path, limits: &Limits) -> Result<UnpackedFmu> {
         ))
         .tempdir()
         .map_err(|e| Error::io(std::env::temp_dir(), e))?;
-    archive::extract(path, directory.path(), limits)?;
+    let (_, warnings) = archive::extract(path, directory.path(), limits)?;
     let xml_path = directory.path().join("modelDescription.xml");
     if !xml_path.is_file() {
         return Err(Error::MissingModelDescription {
@@ -231,6 +232,7 @@ pub fn unpack(path: &Path, limits: &Limits) -> Result<UnpackedFmu> {
         path: path.to_owned(),
         directory,
         model_description,
+        warnings,
     })
 }
 
@@ -247,20 +249,40 @@ fn parse_model_description(path: &Path, bytes: Vec<u8>) -> Result<ModelDescripti
 
 /// An FMU's parsed model description and the platforms it has binaries for, read
 /// straight from the archive: nothing is extracted, but the archive is checked exactly
-/// as [`unpack`] checks it. What `cosim info` needs.
+/// as [`unpack`] checks it (its warnings are [`inspect_warnings`]'s). What `cosim info`
+/// needs.
 pub fn inspect(path: &Path, limits: &Limits) -> Result<(ModelDescription, Vec<String>)> {
+    inspect_warnings(path, limits).map(|(md, platforms, _)| (md, platforms))
+}
+
+/// [`inspect`], with what the archive check accepted but is worth saying.
+pub fn inspect_warnings(
+    path: &Path,
+    limits: &Limits,
+) -> Result<(ModelDescription, Vec<String>, Vec<String>)> {
     let mut checked = archive::open_checked(path, limits)?;
     let bytes = archive::read_member(path, &mut checked, "modelDescription.xml", limits)?
         .ok_or_else(|| Error::MissingModelDescription {
             fmu: path.to_owned(),
         })?;
-    Ok((parse_model_description(path, bytes)?, checked.platforms()))
+    let warnings = std::mem::take(&mut checked.warnings);
+    Ok((
+        parse_model_description(path, bytes)?,
+        checked.platforms(),
+        warnings,
+    ))
 }
 
 impl UnpackedFmu {
     /// The `.fmu` file.
     pub fn path(&self) -> &Path {
         &self.path
+    }
+
+    /// What unpacking accepted but is worth saying: a member stored twice with the
+    /// same bytes, say.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
     }
 
     /// The parsed model description.
@@ -382,6 +404,7 @@ impl UnpackedFmu {
                 .into_owned();
             resource_path.push(std::path::MAIN_SEPARATOR);
             return Ok(Fmu {
+                warnings: self.warnings,
                 path: self.path,
                 resource_uri: resource_path,
                 model_description: Arc::new(self.model_description),
@@ -406,6 +429,7 @@ impl UnpackedFmu {
             });
         }
         Ok(Fmu {
+            warnings: self.warnings,
             path: self.path,
             resource_uri: file_uri(&resources),
             model_description: Arc::new(self.model_description),
@@ -426,6 +450,8 @@ enum Loaded {
 /// twice, so even an FMU with global state cannot couple two instances.
 pub struct Fmu {
     path: PathBuf,
+    /// What loading accepted but is worth saying (an archive member stored twice).
+    warnings: Vec<String>,
     /// FMI 2.0: the `file:` URI of `resources`; FMI 3.0: its native path, ending in
     /// a separator.
     resource_uri: String,
@@ -454,6 +480,12 @@ impl Fmu {
     }
 
     /// The parsed model description.
+    /// What loading accepted but is worth saying: an archive member stored twice
+    /// with the same bytes, say.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
     pub fn model_description(&self) -> &ModelDescription {
         &self.model_description
     }
