@@ -524,3 +524,110 @@ fn a_binary_that_is_not_a_library_gives_the_loaders_reason() {
         "{e}"
     );
 }
+
+/// A copy of the plant with two members named `extra/notes.txt`, holding `first` and
+/// `second`, written with data descriptors (flag bit 3, as a streaming writer does)
+/// or without. The zip writer refuses a repeated name, so the second is written as
+/// `extra/notes.txX` and renamed in the bytes.
+fn with_two_notes(dir: &Path, name: &str, first: &[u8], second: &[u8], streamed: bool) -> PathBuf {
+    use std::io::{Read, Write};
+    let path = dir.join(name);
+    let mut archive = zip::ZipArchive::new(std::fs::File::open(plant()).unwrap()).unwrap();
+    let file = std::fs::File::create(&path).unwrap();
+    let options = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated);
+    let mut add = |out: &mut dyn FnMut(&str, &[u8])| {
+        for i in 0..archive.len() {
+            let mut member = archive.by_index(i).unwrap();
+            if member.is_dir() {
+                continue;
+            }
+            let member_name = member.name().unwrap().to_string();
+            let mut bytes = Vec::new();
+            member.read_to_end(&mut bytes).unwrap();
+            out(&member_name, &bytes);
+        }
+        out("extra/notes.txt", first);
+        out("extra/notes.txX", second);
+    };
+    if streamed {
+        let mut zip = zip::ZipWriter::new_stream(file);
+        add(&mut |n, b| {
+            zip.start_file(n, options).unwrap();
+            zip.write_all(b).unwrap();
+        });
+        zip.finish().unwrap();
+    } else {
+        let mut zip = zip::ZipWriter::new(file);
+        add(&mut |n, b| {
+            zip.start_file(n, options).unwrap();
+            zip.write_all(b).unwrap();
+        });
+        zip.finish().unwrap();
+    }
+    rename_member_bytes(&path, "extra/notes.txX", "extra/notes.txt");
+    path
+}
+
+#[test]
+fn a_member_stored_twice_with_the_same_bytes_is_accepted_with_a_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    for streamed in [false, true] {
+        let name = format!("twice-{streamed}.fmu");
+        let path = with_two_notes(dir.path(), &name, b"the same", b"the same", streamed);
+        let flags = std::fs::read(&path).unwrap()[6];
+        assert_eq!(flags & 8 != 0, streamed, "data descriptors as asked");
+        let fmu = Fmu::open(&path).unwrap();
+        assert_eq!(
+            fmu.warnings(),
+            [
+                "the archive holds member `extra/notes.txt` 2 times, with the same bytes; one copy is used"
+            ]
+        );
+        // `cosim info` says so on stderr and lists the model; a run warns and runs.
+        let o = cosim(&["info", arg(&path)]);
+        assert!(ok(&o).contains("InvertedPendulum"));
+        assert!(
+            stderr(&o).contains("member `extra/notes.txt` 2 times"),
+            "{}",
+            stderr(&o)
+        );
+        let scenario = dir.path().join("s.toml");
+        std::fs::write(
+            &scenario,
+            format!(
+                "step = 0.02\nstop_time = 0.1\n[fmus.plant]\npath = {:?}\nstart = {{ u = 0.0 }}\n",
+                arg(&path)
+            ),
+        )
+        .unwrap();
+        let out = dir.path().join("twice.mcap");
+        let o = cosim(&["run", arg(&scenario), "--out", arg(&out)]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("warning: plant [cosim] at t = 0 s:")
+                && stderr(&o).contains("extra/notes.txt"),
+            "{}",
+            stderr(&o)
+        );
+    }
+}
+
+#[test]
+fn a_member_stored_twice_with_different_bytes_is_refused_by_its_real_name() {
+    let dir = tempfile::tempdir().unwrap();
+    for streamed in [false, true] {
+        let name = format!("differ-{streamed}.fmu");
+        let path = with_two_notes(dir.path(), &name, b"one text", b"another!", streamed);
+        let e = open_error(&path).to_string();
+        assert!(
+            e.contains("refusing member `extra/notes.txt`")
+                && e.contains("more than one member of this name, with different contents"),
+            "{e}"
+        );
+        let e = harness::info::info_of(&path, &Limits::default())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("`extra/notes.txt`"), "{e}");
+    }
+}

@@ -244,9 +244,10 @@ fn parse_cell(
         let value = match kind {
             ValueKind::Binary => parse_hex(t).map(Value::Binary),
             ValueKind::String => Some(Value::String(t.to_string())),
-            // Read as a double, as FMPy reads every column, and made a Float32 where
-            // it is set ([`SignalSource::sample`]): the same f32 for the same text.
-            ValueKind::Float32 => t.parse::<f64>().ok().map(Value::Real),
+            // Read as a double and rounded to a float, as FMPy reads every column
+            // and stores a Float32 input's: the same f32 for the same text, and the
+            // same interpolation between them.
+            ValueKind::Float32 => t.parse::<f64>().ok().map(|v| Value::Float32(v as f32)),
             _ => Value::parse_kind(kind, t),
         };
         let value = value.ok_or_else(|| format!("`{t}` is not {}", var_type.with_article()))?;
@@ -462,10 +463,7 @@ impl SignalSource {
                 },
                 (None, None) => unreachable!("a source has a data row"),
             };
-            match (spec.var_type.kind(), value) {
-                (ValueKind::Float32, Value::Real(v)) => *slot = Value::Float32(*v as f32),
-                _ => slot.clone_from(value),
-            }
+            slot.clone_from(value);
         }
         Ok(())
     }
