@@ -1149,7 +1149,7 @@ impl Simulation {
             let value = &sources[f.source][f.column];
             set_one(&mut self.instances[f.to], f.to_vr, f.kind, f.array, value)?;
             if let Some(slot) = f.to_slot {
-                fmus[f.to][slot].clone_from(value);
+                fmus[f.to][slot].assign(value);
             }
         }
         Ok(())

@@ -171,6 +171,22 @@ fn int<T: std::str::FromStr>(text: &str) -> Option<T> {
 }
 
 impl Value {
+    /// Makes `self` a copy of `other`: in place for the numbers and Booleans (no drop
+    /// glue, no call: this is on the path of every value a master moves), by cloning
+    /// for the rest.
+    #[inline]
+    pub fn assign(&mut self, other: &Value) {
+        match (self, other) {
+            (Value::Real(a), Value::Real(b)) => *a = *b,
+            (Value::Float32(a), Value::Float32(b)) => *a = *b,
+            (Value::Integer(a), Value::Integer(b)) => *a = *b,
+            (Value::Boolean(a), Value::Boolean(b)) => *a = *b,
+            (Value::Int64(a), Value::Int64(b)) => *a = *b,
+            (Value::UInt64(a), Value::UInt64(b)) => *a = *b,
+            (slot, other) => slot.clone_from(other),
+        }
+    }
+
     /// Parses one scalar of `kind` from text (a `--set` value, a start attribute).
     ///
     /// Floats take any decimal or `inf`/`nan`; integers a decimal in their type's
