@@ -228,6 +228,56 @@ pub(crate) unsafe fn c_str<'a>(s: fmi2String) -> Option<&'a str> {
     }
 }
 
+/// Keeps this library loaded for the rest of the process, from the first instantiation
+/// on: Windows' counterpart of the `-z nodelete` the ELF builds are linked with (see the
+/// FMU crates' `build.rs`). Importers free the library after the last instance; without
+/// this, every load and unload of a DLL leaks the thread-local slots the Rust runtime
+/// allocated in it, until a later load aborts with "out of TLS indexes", and a
+/// thread-local destructor may still run on unmapped code. Pinned, a later
+/// `FreeLibrary` leaves it in place and a later `LoadLibrary` finds it. Called by both
+/// standards' instantiate functions; a no-op elsewhere, where the linker did it.
+pub(crate) fn keep_loaded() -> Result<(), String> {
+    #[cfg(windows)]
+    {
+        use std::sync::atomic::{AtomicBool, Ordering};
+        // One Win32 function and two constants (`libloaderapi.h`), declared here rather
+        // than taken from `windows-sys`, which would be a dependency of every FMU for
+        // this alone.
+        const GET_MODULE_HANDLE_EX_FLAG_PIN: u32 = 0x1;
+        const GET_MODULE_HANDLE_EX_FLAG_FROM_ADDRESS: u32 = 0x4;
+        #[link(name = "kernel32")]
+        unsafe extern "system" {
+            fn GetModuleHandleExW(
+                flags: u32,
+                module_name: *const u16,
+                module: *mut *mut std::ffi::c_void,
+            ) -> i32;
+        }
+        static PINNED: AtomicBool = AtomicBool::new(false);
+        if PINNED.load(Ordering::Acquire) {
+            return Ok(());
+        }
+        let mut module = std::ptr::null_mut();
+        // SAFETY: with FLAG_FROM_ADDRESS the name is an address inside the module to pin:
+        // this function's own code. `module` is a writable handle variable.
+        let pinned = unsafe {
+            GetModuleHandleExW(
+                GET_MODULE_HANDLE_EX_FLAG_PIN | GET_MODULE_HANDLE_EX_FLAG_FROM_ADDRESS,
+                keep_loaded as *const u16,
+                &mut module,
+            )
+        };
+        if pinned == 0 {
+            return Err(format!(
+                "cannot pin the library in memory (GetModuleHandleExW: {}); unloading it may crash the importer",
+                std::io::Error::last_os_error()
+            ));
+        }
+        PINNED.store(true, Ordering::Release);
+    }
+    Ok(())
+}
+
 /// `fmi2Instantiate`.
 ///
 /// # Safety
@@ -263,6 +313,9 @@ pub unsafe fn instantiate<M: FmuModel>(
             })
         });
         let logger = Logger::new(sink, logging_on != FMI2_FALSE);
+        if let Err(message) = keep_loaded() {
+            logger.log(Category::Warning, &format!("fmi2Instantiate: {message}"));
+        }
         let refuse = |message: String| {
             logger.log(Category::Error, &format!("fmi2Instantiate: {message}"));
             std::ptr::null_mut()

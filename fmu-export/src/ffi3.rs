@@ -18,7 +18,7 @@
 //! Besides the table's variables, the FMI 3.0 build has the independent variable
 //! `time` (FMI 3.0 requires one), with the value reference after the table's last.
 
-use crate::ffi::{LogCallback, LogSink, c_str, call, in_slice, out_slice, write_out};
+use crate::ffi::{LogCallback, LogSink, c_str, call, in_slice, keep_loaded, out_slice, write_out};
 use crate::instance::{FmuKind, Instance, article};
 use crate::logging::{Category, Logger};
 use crate::state::{Function, Standard};
@@ -64,6 +64,9 @@ unsafe fn instantiate<M: FmuModel>(
             instance_name: CString::new(name.unwrap_or("")).unwrap_or_default(),
         });
         let logger = Logger::new(sink, logging_on);
+        if let Err(message) = keep_loaded() {
+            logger.log(Category::Warning, &format!("{function}: {message}"));
+        }
         let refuse = |message: String| {
             logger.log(Category::Error, &format!("{function}: {message}"));
             std::ptr::null_mut()
