@@ -2,6 +2,10 @@
 //!
 //! - `cargo xtask fmus`: build both FMU libraries in release mode and package them as
 //!   `target/fmu/InvertedPendulum.fmu` and `target/fmu/NonlinearController.fmu`.
+//! - `cargo xtask dist`: build every FMU library for Linux x86-64 and, cross-compiled,
+//!   for Windows x86-64, and package the multi-platform archives into `target/dist/fmi2/`
+//!   and `target/dist/fmi3/` (see [`cross`](mod@cross) for the toolchain, which it
+//!   installs when missing).
 //! - `cargo xtask run [ARGS]...`: package the FMUs, then `cosim run ARGS` (the default
 //!   scenario when no arguments are given).
 //! - `cargo xtask test`: every check and test of the project, Python included; it
@@ -21,6 +25,7 @@
 //! libraries in debug only to build them again in release.
 
 mod bench;
+mod cross;
 mod scale;
 
 use clap::{Parser, Subcommand};
@@ -42,6 +47,9 @@ struct Cli {
 enum Task {
     /// Build both FMUs in release mode and package them into target/fmu/.
     Fmus,
+    /// Build every FMU for Linux x86-64 and Windows x86-64 and package them into
+    /// target/dist/fmi2/ and target/dist/fmi3/ (installs the cross toolchain if missing).
+    Dist,
     /// Package the FMUs, then run `cosim run` with the given arguments.
     Run {
         /// Arguments passed to `cosim run` (none: the built-in default scenario).
@@ -102,10 +110,35 @@ struct FmuCrate {
     model_identifier: &'static str,
 }
 
-/// Where each standard's archives go under `target/fmu`, and where their binary sits
-/// inside the archive (the standards name the platform differently).
-const FMI2_LAYOUT: (&str, &str) = ("", "binaries/linux64");
-const FMI3_LAYOUT: (&str, &str) = ("fmi3", "binaries/x86_64-linux");
+/// One standard's archives: where `cargo xtask fmus` puts them (under `target/fmu`)
+/// and `cargo xtask dist` (under `target/dist`), the file writer's flag for the
+/// standard, and where each platform's binary sits inside the archive (the standards
+/// name the platforms differently).
+struct Layout {
+    fmu_dir: &'static str,
+    dist_dir: &'static str,
+    writer_flag: Option<&'static str>,
+    linux_binaries: &'static str,
+    windows_binaries: &'static str,
+}
+
+const FMI2: Layout = Layout {
+    fmu_dir: "",
+    dist_dir: "fmi2",
+    writer_flag: None,
+    linux_binaries: "binaries/linux64",
+    windows_binaries: "binaries/win64",
+};
+
+const FMI3: Layout = Layout {
+    fmu_dir: "fmi3",
+    dist_dir: "fmi3",
+    writer_flag: Some("--fmi3"),
+    linux_binaries: "binaries/x86_64-linux",
+    windows_binaries: "binaries/x86_64-windows",
+};
+
+const LAYOUTS: [Layout; 2] = [FMI2, FMI3];
 
 const FMUS: [FmuCrate; 2] = [
     FmuCrate {
@@ -132,6 +165,9 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let outcome = match cli.command {
         Task::Fmus => package_fmus().map(|paths| print_fmu_usage(&paths)),
+        Task::Dist => cross::Toolchain::ensure()
+            .and_then(|toolchain| dist(&toolchain))
+            .map(|paths| print_dist_usage(&paths)),
         Task::Run { args } => package_fmus().and_then(|_| run_cosim(&args)),
         Task::Test => run_all_tests(),
         Task::Reproduce { args } => package_fmus().and_then(|_| run_report(&args)),
@@ -188,11 +224,92 @@ fn run(cmd: &mut Command, what: &str) -> Result {
     }
 }
 
-/// The built files of one FMU: its FMI 2.0 and FMI 3.0 libraries and its file writer.
+/// The two libraries of one FMU for one platform, in the order of [`LAYOUTS`]: its
+/// FMI 2.0 and FMI 3.0 builds.
+type Libraries = [PathBuf; 2];
+
+/// The built files of one FMU for Linux: its libraries and its file writer.
 struct Artifacts {
-    fmi2_library: PathBuf,
-    fmi3_library: PathBuf,
+    libraries: Libraries,
     writer: PathBuf,
+}
+
+/// Runs `cmd`, a cargo build of the FMU packages with `--message-format=json-...`, and
+/// collects per FMU its two libraries (the files cargo names with `.{extension}`) and
+/// its file writer, if the build made one.
+fn collect_fmu_build(
+    mut cmd: Command,
+    what: &str,
+    extension: &str,
+) -> Result<Vec<(Libraries, Option<PathBuf>)>> {
+    cmd.stdout(Stdio::piped());
+    eprintln!("==> {what}");
+    let mut child = cmd
+        .spawn()
+        .map_err(|e| format!("cannot start cargo: {e}"))?;
+    let stdout = child.stdout.take().expect("piped stdout");
+    let mut libraries = vec![None; FMUS.len()];
+    let mut fmi3_libraries = vec![None; FMUS.len()];
+    let mut writers = vec![None; FMUS.len()];
+    let suffix = format!(".{extension}");
+    for line in BufReader::new(stdout).lines() {
+        let line = line.map_err(|e| format!("reading cargo's output: {e}"))?;
+        let Ok(message) = serde_json::from_str::<serde_json::Value>(&line) else {
+            continue;
+        };
+        if message["reason"] != "compiler-artifact" {
+            continue;
+        }
+        let target_name = message["target"]["name"].as_str().unwrap_or_default();
+        let library = || {
+            message["filenames"]
+                .as_array()
+                .into_iter()
+                .flatten()
+                .filter_map(|f| f.as_str())
+                .find(|f| f.ends_with(&suffix))
+                .map(PathBuf::from)
+        };
+        for (i, fmu) in FMUS.iter().enumerate() {
+            if target_name == fmu.lib_name {
+                libraries[i] = library();
+            } else if target_name == fmu.fmi3_lib_name {
+                fmi3_libraries[i] = library();
+            } else if target_name == fmu.files_bin {
+                writers[i] = message["executable"].as_str().map(PathBuf::from);
+            }
+        }
+    }
+    let status = child
+        .wait()
+        .map_err(|e| format!("waiting for cargo: {e}"))?;
+    if !status.success() {
+        return Err(format!("{what} failed ({status})"));
+    }
+    FMUS.iter()
+        .enumerate()
+        .map(|(i, fmu)| {
+            let library = |found: &Option<PathBuf>, package: &str| {
+                found
+                    .clone()
+                    .ok_or_else(|| format!("cargo built no {suffix} library for {package}"))
+            };
+            Ok((
+                [
+                    library(&libraries[i], fmu.package)?,
+                    library(&fmi3_libraries[i], fmu.fmi3_package)?,
+                ],
+                writers[i].clone(),
+            ))
+        })
+        .collect()
+}
+
+/// The `--package` arguments of every FMU library.
+fn fmu_package_args(cmd: &mut Command) {
+    for fmu in &FMUS {
+        cmd.args(["--package", fmu.package, "--package", fmu.fmi3_package]);
+    }
 }
 
 /// Builds the FMU libraries (both standards) and file writers in release mode, in one
@@ -204,69 +321,39 @@ fn build_fmu_artifacts() -> Result<Vec<Artifacts>> {
         "--release",
         "--message-format=json-render-diagnostics",
     ]);
-    for fmu in &FMUS {
-        cmd.args(["--package", fmu.package, "--package", fmu.fmi3_package]);
-    }
-    cmd.args(["--lib", "--bins"]).stdout(Stdio::piped());
-    eprintln!("==> building the FMU libraries (release)");
-    let mut child = cmd
-        .spawn()
-        .map_err(|e| format!("cannot start cargo: {e}"))?;
-    let stdout = child.stdout.take().expect("piped stdout");
-    let mut libraries = vec![None; FMUS.len()];
-    let mut fmi3_libraries = vec![None; FMUS.len()];
-    let mut writers = vec![None; FMUS.len()];
-    for line in BufReader::new(stdout).lines() {
-        let line = line.map_err(|e| format!("reading cargo's output: {e}"))?;
-        let Ok(message) = serde_json::from_str::<serde_json::Value>(&line) else {
-            continue;
-        };
-        if message["reason"] != "compiler-artifact" {
-            continue;
-        }
-        let target_name = message["target"]["name"].as_str().unwrap_or_default();
-        let so = || {
-            message["filenames"]
-                .as_array()
-                .into_iter()
-                .flatten()
-                .filter_map(|f| f.as_str())
-                .find(|f| f.ends_with(".so"))
-                .map(PathBuf::from)
-        };
-        for (i, fmu) in FMUS.iter().enumerate() {
-            if target_name == fmu.lib_name {
-                libraries[i] = so();
-            } else if target_name == fmu.fmi3_lib_name {
-                fmi3_libraries[i] = so();
-            } else if target_name == fmu.files_bin {
-                writers[i] = message["executable"].as_str().map(PathBuf::from);
-            }
-        }
-    }
-    let status = child
-        .wait()
-        .map_err(|e| format!("waiting for cargo: {e}"))?;
-    if !status.success() {
-        return Err(format!("building the FMU libraries failed ({status})"));
-    }
-    FMUS.iter()
-        .enumerate()
-        .map(|(i, fmu)| {
-            let library = |found: &Option<PathBuf>, package: &str| {
-                found
-                    .clone()
-                    .ok_or_else(|| format!("cargo built no shared library for {package}"))
-            };
+    fmu_package_args(&mut cmd);
+    cmd.args(["--lib", "--bins"]);
+    collect_fmu_build(cmd, "building the FMU libraries (release)", "so")?
+        .into_iter()
+        .zip(&FMUS)
+        .map(|((libraries, writer), fmu)| {
             Ok(Artifacts {
-                fmi2_library: library(&libraries[i], fmu.package)?,
-                fmi3_library: library(&fmi3_libraries[i], fmu.fmi3_package)?,
-                writer: writers[i]
-                    .clone()
+                libraries,
+                writer: writer
                     .ok_or_else(|| format!("cargo built no {} executable", fmu.files_bin))?,
             })
         })
         .collect()
+}
+
+/// Cross-builds the FMU libraries (both standards) for Windows x86-64 in release mode,
+/// with the release profile the Linux build uses; returns the DLLs per FMU.
+fn build_windows_libraries(toolchain: &cross::Toolchain) -> Result<Vec<Libraries>> {
+    let mut cmd = toolchain.cargo("build");
+    cmd.args(["--release", "--message-format=json-render-diagnostics"]);
+    fmu_package_args(&mut cmd);
+    cmd.arg("--lib");
+    Ok(collect_fmu_build(
+        cmd,
+        &format!(
+            "cross-building the FMU libraries for Windows ({}, release, into target/cross)",
+            cross::WINDOWS_TARGET
+        ),
+        "dll",
+    )?
+    .into_iter()
+    .map(|(libraries, _)| libraries)
+    .collect())
 }
 
 /// Builds `cosim` in release mode and returns the path of the executable.
@@ -303,39 +390,17 @@ fn package_fmus() -> Result<Vec<PathBuf>> {
     let artifacts = build_fmu_artifacts()?;
     let out_dir = workspace_root().join("target").join("fmu");
     let mut fmu_paths = Vec::new();
-    for (fmu, built) in FMUS.iter().zip(artifacts) {
-        for ((sub_dir, binary_dir), library, flag) in [
-            (FMI2_LAYOUT, &built.fmi2_library, None),
-            (FMI3_LAYOUT, &built.fmi3_library, Some("--fmi3")),
-        ] {
-            let staging = out_dir
-                .join("staging")
-                .join(sub_dir)
-                .join(fmu.model_identifier);
-            if staging.exists() {
-                std::fs::remove_dir_all(&staging)
-                    .map_err(|e| format!("cannot clear {}: {e}", staging.display()))?;
-            }
-            run(
-                Command::new(&built.writer).args(flag).arg(&staging),
-                &format!(
-                    "writing the {} modelDescription.xml{} and documentation",
-                    fmu.model_identifier,
-                    if flag.is_some() { " (FMI 3.0)" } else { "" }
-                ),
+    for (fmu, built) in FMUS.iter().zip(&artifacts) {
+        for (layout, library) in LAYOUTS.iter().zip(&built.libraries) {
+            let fmu_path = package_fmu(
+                fmu,
+                layout,
+                &built.writer,
+                &out_dir.join(layout.fmu_dir),
+                &out_dir.join("staging").join(layout.fmu_dir),
+                &[(layout.linux_binaries, library)],
             )?;
-            let archive_dir = out_dir.join(sub_dir);
-            std::fs::create_dir_all(&archive_dir)
-                .map_err(|e| format!("cannot create {}: {e}", archive_dir.display()))?;
-            let fmu_path = archive_dir.join(format!("{}.fmu", fmu.model_identifier));
-            write_fmu_archive(
-                &fmu_path,
-                &staging,
-                library,
-                binary_dir,
-                fmu.model_identifier,
-            )?;
-            if flag.is_none() {
+            if layout.writer_flag.is_none() {
                 fmu_paths.push(fmu_path);
             }
         }
@@ -343,29 +408,96 @@ fn package_fmus() -> Result<Vec<PathBuf>> {
     Ok(fmu_paths)
 }
 
+/// `cargo xtask dist`: builds every FMU for Linux x86-64 (the build `cargo xtask fmus`
+/// makes) and for Windows x86-64 (cross-compiled with `toolchain`), and packages
+/// `target/dist/fmi2/<id>.fmu` and `target/dist/fmi3/<id>.fmu` with both binaries.
+/// Everything else in the archives is what `cargo xtask fmus` packages. Returns the
+/// archives' paths.
+fn dist(toolchain: &cross::Toolchain) -> Result<Vec<PathBuf>> {
+    let started = std::time::Instant::now();
+    let artifacts = build_fmu_artifacts()?;
+    let windows = build_windows_libraries(toolchain)?;
+    let out_dir = workspace_root().join("target").join("dist");
+    let mut fmu_paths = Vec::new();
+    for (standard, layout) in LAYOUTS.iter().enumerate() {
+        for ((fmu, built), dlls) in FMUS.iter().zip(&artifacts).zip(&windows) {
+            let (so, dll) = (&built.libraries[standard], &dlls[standard]);
+            fmu_paths.push(package_fmu(
+                fmu,
+                layout,
+                &built.writer,
+                &out_dir.join(layout.dist_dir),
+                &out_dir.join("staging").join(layout.dist_dir),
+                &[(layout.linux_binaries, so), (layout.windows_binaries, dll)],
+            )?);
+        }
+    }
+    eprintln!(
+        "==> cargo xtask dist: {} archives in {:.0?}",
+        fmu_paths.len(),
+        started.elapsed()
+    );
+    Ok(fmu_paths)
+}
+
+/// Writes one FMU's files in `layout`'s standard into `staging_root/<id>` with its file
+/// writer, then the archive `archive_dir/<id>.fmu` with `binaries` (pairs of the folder
+/// inside the archive and the library to put there).
+fn package_fmu(
+    fmu: &FmuCrate,
+    layout: &Layout,
+    writer: &Path,
+    archive_dir: &Path,
+    staging_root: &Path,
+    binaries: &[(&str, &PathBuf)],
+) -> Result<PathBuf> {
+    let staging = staging_root.join(fmu.model_identifier);
+    if staging.exists() {
+        std::fs::remove_dir_all(&staging)
+            .map_err(|e| format!("cannot clear {}: {e}", staging.display()))?;
+    }
+    run(
+        Command::new(writer).args(layout.writer_flag).arg(&staging),
+        &format!(
+            "writing the {} modelDescription.xml{} and documentation",
+            fmu.model_identifier,
+            if layout.writer_flag.is_some() {
+                " (FMI 3.0)"
+            } else {
+                ""
+            }
+        ),
+    )?;
+    std::fs::create_dir_all(archive_dir)
+        .map_err(|e| format!("cannot create {}: {e}", archive_dir.display()))?;
+    let fmu_path = archive_dir.join(format!("{}.fmu", fmu.model_identifier));
+    write_fmu_archive(&fmu_path, &staging, binaries, fmu.model_identifier)?;
+    Ok(fmu_path)
+}
+
 /// The FMI 3.0 archives [`package_fmus`] writes.
 fn fmi3_fmu_paths() -> Vec<PathBuf> {
     let dir = workspace_root()
         .join("target")
         .join("fmu")
-        .join(FMI3_LAYOUT.0);
+        .join(FMI3.fmu_dir);
     FMUS.iter()
         .map(|fmu| dir.join(format!("{}.fmu", fmu.model_identifier)))
         .collect()
 }
 
-/// Writes the `.fmu` zip: `modelDescription.xml`, `documentation/index.html` and
-/// `<binary_dir>/<modelIdentifier>.so` (cargo names it `lib<crate>.so`). Entries carry
-/// a fixed timestamp so the same build gives the same archive.
+/// Writes the `.fmu` zip: `modelDescription.xml`, `documentation/index.html` and, for
+/// each of `binaries`, `<folder>/<modelIdentifier>.<extension>` (cargo names the
+/// library `lib<crate>.so` or `<crate>.dll`). Entries carry a fixed timestamp so the
+/// same build gives the same archive.
 fn write_fmu_archive(
     fmu_path: &Path,
     staging: &Path,
-    library: &Path,
-    binary_dir: &str,
+    binaries: &[(&str, &PathBuf)],
     model_identifier: &str,
 ) -> Result {
     use zip::write::SimpleFileOptions;
-    let members = [
+    let mut members = vec![
         (
             "modelDescription.xml".to_string(),
             staging.join("modelDescription.xml"),
@@ -376,12 +508,18 @@ fn write_fmu_archive(
             staging.join("documentation").join("index.html"),
             0o644,
         ),
-        (
-            format!("{binary_dir}/{model_identifier}.so"),
+    ];
+    for (binary_dir, library) in binaries {
+        let extension = library
+            .extension()
+            .and_then(|e| e.to_str())
+            .ok_or_else(|| format!("{} has no extension", library.display()))?;
+        members.push((
+            format!("{binary_dir}/{model_identifier}.{extension}"),
             library.to_path_buf(),
             0o755,
-        ),
-    ];
+        ));
+    }
     let partial = fmu_path.with_extension("fmu.partial");
     let file = std::fs::File::create(&partial)
         .map_err(|e| format!("cannot create {}: {e}", partial.display()))?;
@@ -417,6 +555,18 @@ fn print_fmu_usage(paths: &[PathBuf]) {
     println!("  fmpy info target/fmu/InvertedPendulum.fmu");
     println!(
         "  python -c \"import fmpy; r = fmpy.simulate_fmu('target/fmu/InvertedPendulum.fmu', stop_time=1.0, output_interval=0.02, start_values={{'theta0': 0.1}}); print(r[-1])\""
+    );
+}
+
+fn print_dist_usage(paths: &[PathBuf]) {
+    println!("FMUs for Linux x86-64 and Windows x86-64:");
+    for p in paths {
+        println!("  {}", p.display());
+    }
+    println!();
+    println!(
+        "The FMI 2.0 archives carry {}/*.so and {}/*.dll, the FMI 3.0 ones {}/*.so and {}/*.dll.",
+        FMI2.linux_binaries, FMI2.windows_binaries, FMI3.linux_binaries, FMI3.windows_binaries
     );
 }
 
