@@ -1,9 +1,11 @@
 //! A small raw FMI 2.0 importer for the integration tests of the packaged FMUs.
 //!
 //! It does what an importing tool does, and nothing more: open a `.fmu` (a zip archive),
-//! extract `modelDescription.xml` and `binaries/linux64/<modelIdentifier>.so` (into
-//! `target/fmu-tests/`, shared by the tests, or into a private temporary directory),
-//! `dlopen` the library with local symbol binding, and bind all 44
+//! extract `modelDescription.xml` and the binary of the platform it runs on
+//! (`binaries/linux64/<modelIdentifier>.so`, or `binaries/win64/<modelIdentifier>.dll` in
+//! the Windows build of the tests; into `target/fmu-tests/`, shared by the tests, or into a
+//! private temporary directory), load the library (`dlopen` with local symbol binding,
+//! or `LoadLibrary`), and bind all 44
 //! `fmi2*` functions (25 common, 9 Co-Simulation, 10 Model Exchange) as raw C function
 //! pointers with the signatures of the FMI 2.0 headers. No code of the FMUs' own crates is
 //! used: the tests see the FMUs exactly as FMPy or a Simulink block would.
@@ -15,12 +17,18 @@
 //! (NULL pointers, wrong lengths).
 //!
 //! The FMUs are read from `<workspace root>/target/fmu/`, where `cargo xtask fmus` puts
-//! them. A missing FMU is a test failure that says to run that command, never a skip.
+//! them; the Windows build of the tests (cross-compiled and run under Wine by
+//! `cargo xtask test`) reads the multi-platform archives of `target/dist/` instead, where
+//! `cargo xtask dist` puts them ([`PLATFORM`]). A missing FMU is a test failure that says
+//! to run that command, never a skip.
+//!
+//! [`fmi3`] is the FMI 3.0 counterpart, as far as running a Co-Simulation goes.
 //!
 //! [`reference`](mod@reference) states the plant's equations and the controller's law independently,
 //! for the tests that check values.
 #![allow(non_camel_case_types, non_snake_case)]
 
+pub mod fmi3;
 pub mod reference;
 
 use libloading::Library;
@@ -449,18 +457,103 @@ pub fn workspace_root() -> PathBuf {
         .to_path_buf()
 }
 
-/// Where `cargo xtask fmus` writes the FMUs.
-pub fn fmu_dir() -> PathBuf {
-    workspace_root().join("target").join("fmu")
+/// Which archives a build of the tests reads, and which binary it loads from them.
+#[derive(Debug, Clone, Copy)]
+pub struct Platform {
+    /// The FMI 2.0 archives' folder, under `target/`.
+    pub fmi2_dir: &'static str,
+    /// The FMI 3.0 archives' folder, under `target/`.
+    pub fmi3_dir: &'static str,
+    /// The platform folder under `binaries/` in an FMI 2.0 archive.
+    pub fmi2_binaries: &'static str,
+    /// The platform folder under `binaries/` in an FMI 3.0 archive (a platform tuple).
+    pub fmi3_binaries: &'static str,
+    /// The binary's file extension.
+    pub library_extension: &'static str,
+    /// The command that writes the archives.
+    pub build_command: &'static str,
+    /// The folder under `target/` that [`Fmu::unpack`] extracts into.
+    pub unpack_dir: &'static str,
 }
 
-/// The path of `<model_identifier>.fmu`; panics, telling what to run, if it is missing.
+/// The Linux build of the tests: `cargo xtask fmus`'s archives and their `.so`.
+#[cfg(not(windows))]
+pub const PLATFORM: Platform = Platform {
+    fmi2_dir: "fmu",
+    fmi3_dir: "fmu/fmi3",
+    fmi2_binaries: "linux64",
+    fmi3_binaries: "x86_64-linux",
+    library_extension: "so",
+    build_command: "cargo xtask fmus",
+    unpack_dir: "fmu-tests",
+};
+
+/// The Windows build of the tests: `cargo xtask dist`'s archives and their `.dll`.
+#[cfg(windows)]
+pub const PLATFORM: Platform = Platform {
+    fmi2_dir: "dist/fmi2",
+    fmi3_dir: "dist/fmi3",
+    fmi2_binaries: "win64",
+    fmi3_binaries: "x86_64-windows",
+    library_extension: "dll",
+    build_command: "cargo xtask dist",
+    unpack_dir: "fmu-tests-windows",
+};
+
+impl Platform {
+    /// The archive member of this platform's binary in an FMI 2.0 FMU.
+    pub fn fmi2_binary(&self, model_identifier: &str) -> String {
+        format!(
+            "binaries/{}/{model_identifier}.{}",
+            self.fmi2_binaries, self.library_extension
+        )
+    }
+
+    /// The archive member of this platform's binary in an FMI 3.0 FMU.
+    pub fn fmi3_binary(&self, model_identifier: &str) -> String {
+        format!(
+            "binaries/{}/{model_identifier}.{}",
+            self.fmi3_binaries, self.library_extension
+        )
+    }
+}
+
+/// Where this build of the tests reads the FMI 2.0 FMUs: `target/fmu/` (Linux) or
+/// `target/dist/fmi2/` (Windows).
+pub fn fmu_dir() -> PathBuf {
+    target_subdir(PLATFORM.fmi2_dir)
+}
+
+/// Where this build of the tests reads the FMI 3.0 FMUs: `target/fmu/fmi3/` (Linux) or
+/// `target/dist/fmi3/` (Windows).
+pub fn fmi3_fmu_dir() -> PathBuf {
+    target_subdir(PLATFORM.fmi3_dir)
+}
+
+fn target_subdir(relative: &str) -> PathBuf {
+    relative
+        .split('/')
+        .fold(workspace_root().join("target"), |dir, part| dir.join(part))
+}
+
+/// The path of `<model_identifier>.fmu` (FMI 2.0); panics, telling what to run, if it
+/// is missing.
 pub fn fmu_path(model_identifier: &str) -> PathBuf {
-    let path = fmu_dir().join(format!("{model_identifier}.fmu"));
+    existing_fmu(fmu_dir().join(format!("{model_identifier}.fmu")))
+}
+
+/// The path of the FMI 3.0 `<model_identifier>.fmu`; panics, telling what to run, if it
+/// is missing.
+pub fn fmi3_fmu_path(model_identifier: &str) -> PathBuf {
+    existing_fmu(fmi3_fmu_dir().join(format!("{model_identifier}.fmu")))
+}
+
+fn existing_fmu(path: PathBuf) -> PathBuf {
     assert!(
         path.is_file(),
-        "{} is missing: run `cargo xtask fmus` in the workspace root first to build and package the FMUs",
-        path.display()
+        "{} is missing: run `{}` in the workspace root first to build and package the FMUs",
+        path.display(),
+        PLATFORM.build_command
     );
     path
 }
@@ -518,7 +611,7 @@ pub struct Fmu {
     /// The text of `modelDescription.xml`.
     pub model_description: String,
     pub variables: Vec<Variable>,
-    /// The extracted `binaries/linux64/<modelIdentifier>.so`.
+    /// The extracted binary of this platform (`binaries/linux64/<modelIdentifier>.so`).
     pub library_path: PathBuf,
     /// A `file://` URI of the unpacked `resources` directory, for `fmi2Instantiate`.
     pub resource_location: String,
@@ -551,8 +644,8 @@ fn extract_member<R: Read + std::io::Seek>(
 /// The marker of a completely extracted shared copy.
 const COMPLETE: &str = ".complete";
 
-/// Extracts `modelDescription.xml` and `binaries/linux64/<modelIdentifier>.so` of the
-/// `.fmu` at `path` into `dir`, and creates an empty `resources` directory. Only these two
+/// Extracts `modelDescription.xml` and this platform's binary
+/// (`binaries/linux64/<modelIdentifier>.so`) of the `.fmu` at `path` into `dir`, and creates an empty `resources` directory. Only these two
 /// members are written, to paths chosen here, so no member name can escape `dir`.
 fn extract_into(path: &Path, dir: &Path) -> Result<(), String> {
     let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
@@ -563,12 +656,30 @@ fn extract_into(path: &Path, dir: &Path) -> Result<(), String> {
     let identifier = model_identifier(&xml)?;
     extract_member(
         &mut archive,
-        &format!("binaries/linux64/{identifier}.so"),
-        &dir.join("binaries")
-            .join("linux64")
-            .join(format!("{identifier}.so")),
+        &PLATFORM.fmi2_binary(&identifier),
+        &library_path(dir, &identifier),
     )?;
     std::fs::create_dir_all(dir.join("resources")).map_err(|e| e.to_string())
+}
+
+/// Where [`extract_into`] puts the binary.
+fn library_path(dir: &Path, identifier: &str) -> PathBuf {
+    dir.join("binaries")
+        .join(PLATFORM.fmi2_binaries)
+        .join(format!("{identifier}.{}", PLATFORM.library_extension))
+}
+
+/// A `file://` URI of a local directory.
+pub fn file_uri(dir: &Path) -> String {
+    let path = dir.display().to_string();
+    if cfg!(windows) {
+        format!(
+            "file:///{}",
+            path.replace('\\', "/").trim_start_matches('/')
+        )
+    } else {
+        format!("file://{path}")
+    }
 }
 
 fn model_identifier(xml: &str) -> Result<String, String> {
@@ -621,7 +732,7 @@ impl Fmu {
             .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
             .map_or(0, |d| d.as_nanos());
         let key = format!("{stem}-{}-{modified}", meta.len());
-        let cache = workspace_root().join("target").join("fmu-tests");
+        let cache = workspace_root().join("target").join(PLATFORM.unpack_dir);
         let dir = cache.join(&key);
         if !dir.join(COMPLETE).is_file() {
             std::fs::create_dir_all(&cache).map_err(|e| e.to_string())?;
@@ -658,10 +769,7 @@ impl Fmu {
             .ok_or("modelDescription.xml has no <fmiModelDescription>")?;
         let guid = attribute(root, "guid").ok_or("<fmiModelDescription> has no guid")?;
         let identifier = model_identifier(&model_description)?;
-        let library_path = dir
-            .join("binaries")
-            .join("linux64")
-            .join(format!("{identifier}.so"));
+        let library_path = library_path(&dir, &identifier);
         let variables = parse_variables(&model_description)?;
         Ok(Fmu {
             model_identifier: identifier,
@@ -669,7 +777,7 @@ impl Fmu {
             model_description,
             variables,
             library_path,
-            resource_location: format!("file://{}", dir.join("resources").display()),
+            resource_location: file_uri(&dir.join("resources")),
             dir,
             _temporary: temporary,
         })
@@ -740,8 +848,9 @@ fn warn_if_stale(fmu: &Path) {
         use std::io::Write;
         let _ = writeln!(
             std::io::stderr(),
-            "warning: {} is older than its sources; run `cargo xtask fmus` to rebuild it",
-            fmu.display()
+            "warning: {} is older than its sources; run `{}` to rebuild it",
+            fmu.display(),
+            PLATFORM.build_command
         );
     }
 }
@@ -975,8 +1084,10 @@ unsafe fn c_text(s: *const c_char) -> String {
 /// parameters only and cast to [`fmi2CallbackLogger`] in [`logger_callback`]. On the
 /// x86-64 System V and AArch64 calling conventions a variadic call passes the fixed
 /// arguments exactly as a non-variadic one (the extra `%al` count on x86-64 is ignored by
-/// a non-variadic callee), so this is call-compatible as long as it never reads the
-/// variadic part, which it does not: a well-formed FMU message is a format with no
+/// a non-variadic callee), and so does the Windows x64 convention for these five
+/// integer and pointer arguments (four in registers, the fifth on the stack above the
+/// shadow space; only floating-point arguments are passed differently there), so this is
+/// call-compatible as long as it never reads the variadic part, which it does not: a well-formed FMU message is a format with no
 /// conversions (`%%` at most), and [`LogRecord::text`] checks exactly that.
 unsafe extern "C" fn record_message(
     environment: fmi2ComponentEnvironment,
@@ -1622,7 +1733,7 @@ mod tests {
     }
 
     #[test]
-    #[should_panic(expected = "run `cargo xtask fmus`")]
+    #[should_panic(expected = "run `cargo xtask")]
     fn a_missing_fmu_fails_with_the_command_to_run() {
         fmu_path("NoSuchModel");
     }

@@ -2,9 +2,15 @@
 //!
 //! Every test unpacks the `.fmu` from `target/fmu/`, `dlopen`s its binary and calls the
 //! raw `fmi2*` function pointers; nothing of the FMUs' Rust crates is linked in.
+//!
+//! In the Windows build of these tests (cross-compiled, run under Wine by
+//! `cargo xtask test`) the same tests load the DLLs of `target/dist/`, except the last
+//! two, which read the ELF library with `nm` and `ldd`; `tests/dist.rs` checks the DLLs'
+//! PE headers instead.
 
 use fmu_tests::*;
 use std::ffi::{CString, c_char};
+#[cfg(target_os = "linux")]
 use std::process::Command;
 use std::ptr::{null, null_mut};
 
@@ -1661,6 +1667,7 @@ fn load_use_free_unload_100_times() {
 // The binaries
 // -----------------------------------------------------------------------------------------
 
+#[cfg(target_os = "linux")]
 fn run(program: &str, args: &[&std::ffi::OsStr]) -> String {
     let output = Command::new(program)
         .args(args)
@@ -1675,6 +1682,7 @@ fn run(program: &str, args: &[&std::ffi::OsStr]) -> String {
 }
 
 #[test]
+#[cfg(target_os = "linux")]
 fn binaries_export_exactly_the_44_fmi2_functions() {
     for id in BOTH {
         let fmu = Fmu::unpack(id);
@@ -1706,6 +1714,7 @@ fn binaries_export_exactly_the_44_fmi2_functions() {
 }
 
 #[test]
+#[cfg(target_os = "linux")]
 fn binaries_link_only_libc_libm_libgcc_s_and_the_loader() {
     let allowed = [
         "linux-vdso.so",

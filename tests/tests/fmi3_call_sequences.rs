@@ -23,7 +23,7 @@
 //! come from a fixed seed; set `PROPTEST_RNG_SEED` to explore others.
 #![allow(non_camel_case_types)]
 
-use fmu_tests::{CONTROLLER, PLANT, attribute, element, elements, workspace_root};
+use fmu_tests::{CONTROLLER, PLANT, PLATFORM, attribute, element, elements, fmi3_fmu_path};
 use libloading::Library;
 use proptest::prelude::*;
 use proptest::sample::select;
@@ -173,13 +173,8 @@ struct Fmu3 {
 
 impl Fmu3 {
     fn unpack(model_identifier: &str) -> Fmu3 {
-        let path = workspace_root()
-            .join("target")
-            .join("fmu")
-            .join("fmi3")
-            .join(format!("{model_identifier}.fmu"));
-        let file = std::fs::File::open(&path)
-            .unwrap_or_else(|e| panic!("{}: {e}; run `cargo xtask fmus` first", path.display()));
+        let path = fmi3_fmu_path(model_identifier);
+        let file = std::fs::File::open(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let mut archive = zip::ZipArchive::new(file).expect("a zip archive");
         let dir = tempfile::tempdir().expect("a temporary directory");
         let mut read = |name: &str| {
@@ -191,9 +186,11 @@ impl Fmu3 {
             bytes
         };
         let xml = String::from_utf8(read("modelDescription.xml")).expect("UTF-8");
-        let so = format!("binaries/x86_64-linux/{model_identifier}.so");
-        let library = dir.path().join(format!("{model_identifier}.so"));
-        std::fs::write(&library, read(&so)).expect("writable temporary directory");
+        let library = dir
+            .path()
+            .join(format!("{model_identifier}.{}", PLATFORM.library_extension));
+        std::fs::write(&library, read(&PLATFORM.fmi3_binary(model_identifier)))
+            .expect("writable temporary directory");
         let root = element(&xml, "fmiModelDescription").expect("a root element");
         let token = attribute(root, "instantiationToken").expect("an instantiationToken");
         let mut variables = Vec::new();
