@@ -1,5 +1,5 @@
-//! The Windows side of `cargo xtask dist`: the cross toolchain and the cargo that
-//! builds with it.
+//! The Windows side of `cargo xtask dist` and `cargo xtask test`: the cross toolchain,
+//! the cargo that builds with it, and Wine to run what it builds.
 //!
 //! Why Debian's compiler and not rustup's: a Windows build of the FMUs needs the
 //! `x86_64-pc-windows-gnu` standard library, and rustup cannot download it here (nor
@@ -18,7 +18,8 @@
 //! resolution (`apt-get install --simulate`) says which packages those are.
 //!
 //! What is installed into the system with `apt-get install`: the MinGW-w64 linker (and
-//! its binutils) for the build, an ordinary tool that replaces nothing.
+//! its binutils) for the build, and Wine for the tests. Those are ordinary tools that
+//! replace nothing.
 //!
 //! The cross build has a target directory of its own (`target/cross/`): its compiler
 //! differs from the system one, and sharing `target/` would rebuild everything each time
@@ -44,16 +45,21 @@ const MINGW_GCC: &str = "x86_64-w64-mingw32-gcc";
 /// and its binutils.
 const BUILD_PACKAGES: [&str; 2] = ["gcc-mingw-w64-x86-64", "binutils-mingw-w64-x86-64"];
 
+/// The system packages the Windows tests need besides: Wine (64-bit).
+const TEST_PACKAGES: [&str; 1] = ["wine64"];
+
 /// The Debian packages of the compiler and its sources, all of one version: the compiler
 /// (`rustc-web` and the libraries it runs on), cargo, the host standard library (build
-/// scripts and proc macros run on Linux) and the standard library's sources.
-fn rust_packages() -> [String; 5] {
+/// scripts and proc macros run on Linux), the standard library's sources, and clippy
+/// (the Windows-only code is linted for the Windows target).
+fn rust_packages() -> [String; 6] {
     [
         "rustc-web".to_string(),
         "cargo-web".to_string(),
         "rust-web-src".to_string(),
         "libstd-rust-web-dev".to_string(),
         format!("libstd-rust-web-{RUST_VERSION}"),
+        "rust-web-clippy".to_string(),
     ]
 }
 
@@ -247,7 +253,8 @@ impl Toolchain {
             }
         };
         eprintln!(
-            "==> installing the cross toolchain: Debian's Rust {version} (rustc-web, cargo-web, rust-web-src) into target/cross-toolchain"
+            "==> installing the cross toolchain: Debian's Rust {version} ({}) into target/cross-toolchain",
+            rust_packages().join(", ")
         );
         let packages = Self::packages_to_unpack(&version)?;
         if root.exists() {
@@ -380,6 +387,17 @@ impl Toolchain {
                 cargo.trim()
             ));
         }
+        let clippy = output_of(
+            toolchain.command("clippy-driver").arg("-V"),
+            "the unpacked clippy-driver -V",
+        )?;
+        // Clippy numbers itself 0.MAJOR.MINOR after the compiler.
+        if !clippy.starts_with(&format!("clippy 0.{RUST_VERSION}")) {
+            return Err(format!(
+                "the unpacked clippy is {:?}, not that of rustc {release}",
+                clippy.trim()
+            ));
+        }
         let sysroot = output_of(
             toolchain.command("rustc").args(["--print", "sysroot"]),
             "the unpacked rustc --print sysroot",
@@ -420,8 +438,16 @@ impl Toolchain {
 
     /// The unpacked cargo, set up to build for [`WINDOWS_TARGET`] into `target/cross/`
     /// with std compiled from the sources: append the subcommand's own arguments.
+    /// `clippy` runs the unpacked `cargo-clippy` directly (cargo would find rustup's
+    /// proxy of that name first), telling it which cargo to drive.
     pub fn cargo(&self, subcommand: &str) -> Command {
-        let mut cmd = self.command("cargo");
+        let mut cmd = if subcommand == "clippy" {
+            let mut cmd = self.command("cargo-clippy");
+            cmd.env("CARGO", self.root.join("usr").join("bin").join("cargo"));
+            cmd
+        } else {
+            self.command("cargo")
+        };
         cmd.current_dir(workspace_root())
             .arg(subcommand)
             .args(["--target", WINDOWS_TARGET])
@@ -440,4 +466,75 @@ impl Toolchain {
 /// The cross build's target directory.
 pub fn cross_target_dir() -> PathBuf {
     workspace_root().join("target").join("cross")
+}
+
+/// Wine, set up to run the Windows tests: a prefix of its own under `target/wine/`
+/// and the test-only stand-in for `bcryptprimitives.dll` in it.
+pub struct Wine {
+    prefix: PathBuf,
+    /// The 64-bit loader: Debian's `wine64` package installs it as
+    /// `/usr/lib/wine/wine64` (the `wine64` on `PATH` comes with the `wine` package).
+    program: PathBuf,
+}
+
+impl Wine {
+    /// Installs Wine if it is missing, creates the prefix once, and builds and installs
+    /// the stand-in DLL (`tests/wine/bcryptprimitives.c`) into it.
+    ///
+    /// Why the stand-in: Rust's std imports `ProcessPrng` from `bcryptprimitives.dll`
+    /// (Windows 10 and later), which Wine 8 does not have, so no Rust program starts
+    /// under it. The stand-in exports `ProcessPrng` on top of `RtlGenRandom`. It lives
+    /// only in this scratch prefix, never in an FMU: on Windows the real DLL is there.
+    pub fn ensure() -> Result<Wine> {
+        ensure_system_packages(&TEST_PACKAGES, "Wine, to run the Windows tests")?;
+        let on_path = std::env::var_os("PATH")
+            .into_iter()
+            .flat_map(|paths| std::env::split_paths(&paths).collect::<Vec<_>>())
+            .map(|dir| dir.join("wine64"));
+        let program = on_path
+            .chain([PathBuf::from("/usr/lib/wine/wine64")])
+            .find(|p| p.is_file())
+            .ok_or("the wine64 package is installed, but neither wine64 on PATH nor /usr/lib/wine/wine64 exists")?;
+        let wine = Wine {
+            prefix: workspace_root().join("target").join("wine"),
+            program,
+        };
+        let system32 = wine.prefix.join("drive_c").join("windows").join("system32");
+        if !system32.is_dir() {
+            std::fs::create_dir_all(&wine.prefix)
+                .map_err(|e| format!("cannot create {}: {e}", wine.prefix.display()))?;
+            let mut boot = Command::new(&wine.program);
+            wine.configure(&mut boot);
+            super::run(
+                boot.args(["wineboot", "--init"]).stdin(Stdio::null()),
+                "creating the Wine prefix target/wine (wineboot --init)",
+            )?;
+        }
+        let source = workspace_root()
+            .join("tests")
+            .join("wine")
+            .join("bcryptprimitives.c");
+        super::run(
+            Command::new(MINGW_GCC)
+                .args(["-shared", "-O2", "-Wall", "-Werror", "-o"])
+                .arg(system32.join("bcryptprimitives.dll"))
+                .arg(&source)
+                .arg("-ladvapi32"),
+            "building the test-only bcryptprimitives.dll stand-in into the Wine prefix",
+        )?;
+        Ok(wine)
+    }
+
+    /// Sets the environment Wine needs on `cmd`: the prefix, no debug channels, no
+    /// Mono or Gecko installers.
+    pub fn configure(&self, cmd: &mut Command) {
+        cmd.env("WINEPREFIX", &self.prefix)
+            .env("WINEDEBUG", "-all")
+            .env("WINEDLLOVERRIDES", "mscoree,mshtml=");
+    }
+
+    /// The program that runs a Windows executable here, for cargo's `runner`.
+    pub fn runner(&self) -> &Path {
+        &self.program
+    }
 }

@@ -9,7 +9,8 @@
 //! - `cargo xtask run [ARGS]...`: package the FMUs, then `cosim run ARGS` (the default
 //!   scenario when no arguments are given).
 //! - `cargo xtask test`: every check and test of the project, Python included; it
-//!   creates `.venv` with the pinned Python tools first.
+//!   creates `.venv` with the pinned Python tools first, and runs `dist` and the tests of
+//!   the Windows build under Wine.
 //! - `cargo xtask reproduce [ARGS]...`: package the FMUs, then regenerate
 //!   `report/REPORT.md` and `report/figures/` through them (`report ARGS`; `--check`
 //!   only compares).
@@ -56,7 +57,8 @@ enum Task {
         #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
         args: Vec<String>,
     },
-    /// Run every check and test: fmt, clippy, docs, Rust tests, Python tests.
+    /// Run every check and test: fmt, clippy, docs, Rust tests, the Windows build's
+    /// tests under Wine, Python tests.
     Test,
     /// Package the FMUs, then regenerate report/REPORT.md and its figures through them.
     Reproduce {
@@ -648,6 +650,7 @@ fn run_all_tests() -> Result {
             "clippy",
             "--workspace",
             "--all-targets",
+            "--all-features",
             "--",
             "-D",
             "warnings",
@@ -672,11 +675,79 @@ fn run_all_tests() -> Result {
     )?;
     // The Python tests run target/release/cosim.
     build_cosim()?;
+    // The Windows build: `cargo xtask dist`, then the tests of its DLLs under Wine. The
+    // Python tests below check the target/dist archives too.
+    let started = std::time::Instant::now();
+    let toolchain = cross::Toolchain::ensure()?;
+    dist(&toolchain)?;
+    windows_tests(&toolchain)?;
+    eprintln!(
+        "==> the Windows part (toolchain, cross build, dist, tests under Wine) took {:.0?}",
+        started.elapsed()
+    );
     run(
         Command::new(&python)
             .args(["-m", "pytest", "-q"])
             .arg(workspace_root().join("tests").join("python"))
             .current_dir(workspace_root()),
         "Python tests",
+    )
+}
+
+/// The tests of the Windows build, after [`dist`]: the importer-side tests of `tests/`
+/// cross-compiled for Windows and run under Wine against the DLLs in `target/dist`
+/// (the parts that need Linux-only tools are compiled out there, and the Windows-only
+/// checks in), then `tests/tests/dist.rs` on Linux: the archives' members, the DLLs' PE
+/// headers, and the trajectory driver run natively and, cross-compiled, under Wine.
+fn windows_tests(toolchain: &cross::Toolchain) -> Result {
+    // The code only the Windows build compiles (the DLL pinning, the Windows tests)
+    // meets the same lints as the rest. Clippy 1.96 asks for `const` on Windows'
+    // `thread_local!`s that have it already (the macro expands differently there):
+    // that one lint is off for this target.
+    run(
+        toolchain.cargo("clippy").args([
+            "--package",
+            "fmu-export",
+            "--package",
+            "fmu-tests",
+            "--all-targets",
+            "--all-features",
+            "--",
+            "-D",
+            "warnings",
+            "-A",
+            "clippy::missing_const_for_thread_local",
+        ]),
+        "cargo clippy for Windows (fmu-export, tests/)",
+    )?;
+    let wine = cross::Wine::ensure()?;
+    let mut cmd = toolchain.cargo("test");
+    cmd.args(["--package", "fmu-tests"])
+        .env("CARGO_TARGET_X86_64_PC_WINDOWS_GNU_RUNNER", wine.runner());
+    wine.configure(&mut cmd);
+    run(
+        &mut cmd,
+        "the tests of tests/, cross-compiled for Windows, under Wine against the target/dist DLLs",
+    )?;
+    let driver = cross::cross_target_dir()
+        .join(cross::WINDOWS_TARGET)
+        .join("debug")
+        .join("fmu-trajectories.exe");
+    let mut cmd = cargo();
+    cmd.args([
+        "test",
+        "--package",
+        "fmu-tests",
+        "--features",
+        "dist",
+        "--test",
+        "dist",
+    ])
+    .env("FMU_TESTS_WINDOWS_DRIVER", &driver)
+    .env("FMU_TESTS_WINE", wine.runner());
+    wine.configure(&mut cmd);
+    run(
+        &mut cmd,
+        "the target/dist archives from Linux, and the trajectory driver natively and under Wine (tests/tests/dist.rs)",
     )
 }
