@@ -13,10 +13,10 @@ from fmu_support import FMU_DIR, REPO_ROOT, Fmu, fmpy_closed_loop, venv_tool
 
 DIST_DIR = REPO_ROOT / "target" / "dist"
 
-# (standard, the checkers' name for it, the archives' platforms)
+# standard: (the checkers' name for it, where `cargo xtask fmus` puts its archives)
 STANDARDS = {
-    "fmi2": ("FMI-2.0", ["linux64", "win64"], FMU_DIR),
-    "fmi3": ("FMI-3.0", ["x86_64-linux", "x86_64-windows"], FMU_DIR / "fmi3"),
+    "fmi2": ("FMI-2.0", FMU_DIR),
+    "fmi3": ("FMI-3.0", FMU_DIR / "fmi3"),
 }
 ARCHIVES = [
     pytest.param(standard, name, id=f"{standard}-{name}")
@@ -56,15 +56,17 @@ def test_fmutool_check_is_clean(standard, name):
 
 @pytest.mark.parametrize("standard, name", ARCHIVES)
 def test_fmpy_sees_linux_and_windows_binaries(standard, name):
+    # FMPy names the platforms in FMI 2.0's words for both standards; for FMI 3.0 it
+    # finds them in binaries/x86_64-linux and binaries/x86_64-windows.
     platforms = supported_platforms(str(dist_archive(standard, name)))
-    assert sorted(platforms) == STANDARDS[standard][1], platforms
+    assert sorted(platforms) == ["linux64", "win64"], platforms
 
 
 @pytest.mark.parametrize("standard", list(STANDARDS))
 def test_fmpy_on_linux_runs_the_plant_as_the_linux_only_archive_does(standard):
     options = dict(stop_time=2.0, output_interval=0.02, start_values={"theta0": 0.1, "u": 0.5})
     dist = simulate_fmu(str(dist_archive(standard, "InvertedPendulum")), **options)
-    linux_only = simulate_fmu(str(STANDARDS[standard][2] / "InvertedPendulum.fmu"), **options)
+    linux_only = simulate_fmu(str(STANDARDS[standard][1] / "InvertedPendulum.fmu"), **options)
     assert len(dist) == 101
     assert dist.dtype.names == linux_only.dtype.names
     for column in dist.dtype.names:
