@@ -367,7 +367,7 @@ impl Row {
 pub struct SignalSource {
     header: SignalHeader,
     specs: Vec<ColumnSpec>,
-    records: Records<BufReader<File>>,
+    rows: ReadAhead,
     /// The last row at or before the time asked for, once there is one.
     current: Option<Row>,
     /// The row after it, unless the file has ended.
@@ -385,102 +385,22 @@ impl std::fmt::Debug for SignalSource {
     }
 }
 
-/// Parses one cell of `kind` (an array: its elements separated by spaces).
-fn parse_cell(
-    text: &str,
-    var_type: VarType,
-    elements: Option<usize>,
-) -> std::result::Result<Value, String> {
-    let kind = var_type.kind();
-    let scalar = |t: &str| -> std::result::Result<Value, String> {
-        let value = match kind {
-            ValueKind::Binary => parse_hex(t).map(Value::Binary),
-            ValueKind::String => Some(Value::String(t.to_string())),
-            // Read as a double and rounded to a float, as FMPy reads every column
-            // and stores a Float32 input's: the same f32 for the same text, and the
-            // same interpolation between them.
-            ValueKind::Float32 => t.parse::<f64>().ok().map(|v| Value::Float32(v as f32)),
-            _ => Value::parse_kind(kind, t),
-        };
-        let value = value.ok_or_else(|| format!("`{t}` is not {}", var_type.with_article()))?;
-        match value.as_f64() {
-            Some(v)
-                if !v.is_finite() && matches!(kind, ValueKind::Float32 | ValueKind::Float64) =>
-            {
-                Err(format!("`{t}` is not a finite number"))
-            }
-            _ => Ok(value),
-        }
-    };
-    match elements {
-        None => scalar(text),
-        Some(n) => {
-            let items = text
-                .split_whitespace()
-                .map(scalar)
-                .collect::<std::result::Result<Vec<_>, _>>()?;
-            if items.len() != n {
-                return Err(format!(
-                    "the array input has {n} elements, and the cell `{text}` has {}",
-                    items.len()
-                ));
-            }
-            Ok(Value::Array(items))
-        }
-    }
+/// How many rows [`ReadAhead`] hands over at once, and how many such batches it may
+/// hold read before they are taken: what bounds a source's memory.
+const BATCH_ROWS: usize = 1024;
+const BATCHES_AHEAD: usize = 4;
+
+/// Reads and checks the rows of a signal file: the part of a source that runs on a
+/// thread of its own ([`ReadAhead`]).
+struct RowParser {
+    header: SignalHeader,
+    specs: Vec<ColumnSpec>,
+    records: Records<BufReader<File>>,
+    /// The time and line of the row read last.
+    previous: Option<(i64, u64)>,
 }
 
-/// A finite decimal number (`1`, `-0.5`, `2e-3`), read from the bytes of a cell; the
-/// same double as `str::parse` gives (both round correctly).
-#[inline]
-fn finite_number(bytes: &[u8]) -> Option<f64> {
-    lexical_core::parse::<f64>(bytes)
-        .ok()
-        .filter(|v| v.is_finite())
-}
-
-/// The value at `t` on the line through `(t0, v0)` and `(t1, v1)`, computed as FMPy's
-/// `Input.interpolate` does (`w0 = (t1 - t) / (t1 - t0)`, `w1 = 1 - w0`,
-/// `w0 v0 + w1 v1`), so that the two set the same doubles. fmusim computes
-/// `v0 + (t - t0) (v1 - v0) / (t1 - t0)`, which can differ in the last bits.
-fn interpolate(t0: f64, v0: f64, t1: f64, v1: f64, t: f64) -> f64 {
-    let w0 = (t1 - t) / (t1 - t0);
-    let w1 = 1.0 - w0;
-    w0 * v0 + w1 * v1
-}
-
-impl SignalSource {
-    /// Opens the file of `header` to read the columns `specs` (its header line is
-    /// skipped) and reads its first row: a file without a data row is an error.
-    pub fn open(header: &SignalHeader, specs: Vec<ColumnSpec>) -> Result<SignalSource> {
-        let file: File = crate::import::open_input(&header.path, "a signal file (CSV)")?;
-        let mut source = SignalSource {
-            header: header.clone(),
-            specs,
-            records: Records::new(BufReader::with_capacity(1 << 16, file), header.delimiter),
-            current: None,
-            next: None,
-            position_ns: i64::MIN,
-        };
-        // The header row.
-        source.read_raw()?;
-        let mut first = Row::empty(source.specs.len());
-        if source.read_row(None, &mut first)? {
-            source.next = Some(first);
-        } else {
-            return Err(file_error(
-                &header.path,
-                "has a header but no data row".to_string(),
-            ));
-        }
-        Ok(source)
-    }
-
-    /// The file's path.
-    pub fn path(&self) -> &Path {
-        &self.header.path
-    }
-
+impl RowParser {
     /// Reads the next record; `false` at the end of the file.
     fn read_raw(&mut self) -> Result<bool> {
         self.records
@@ -500,9 +420,10 @@ impl SignalSource {
     }
 
     /// Reads and checks the next data row into `row`, whose values are overwritten in
-    /// place; `false` at the end of the file. `previous` is the time and line of the
-    /// row before it, whose time it must not precede.
-    fn read_row(&mut self, previous: Option<(i64, u64)>, row: &mut Row) -> Result<bool> {
+    /// place; `false` at the end of the file. Its time must not precede the previous
+    /// row's.
+    fn read_row(&mut self, row: &mut Row) -> Result<bool> {
+        let previous = self.previous;
         if !self.read_raw()? {
             return Ok(false);
         }
@@ -578,18 +499,235 @@ impl SignalSource {
         row.line = line;
         row.time_s = time_s;
         row.time_ns = time_ns;
+        self.previous = Some((time_ns, line));
         Ok(true)
     }
+}
 
-    /// Makes the next row the current one and reads the row after it, into the storage
-    /// of the row that was current.
+/// What the reading thread hands over.
+enum Batch {
+    /// The next rows, in file order.
+    Rows(Vec<Row>),
+    /// The file has no more rows.
+    End,
+    /// The next row cannot be read: the error names its line and column.
+    Failed(Error),
+}
+
+/// The rows of a signal file, read and parsed ahead on a thread of their own while the
+/// run goes on, at most [`BATCHES_AHEAD`] batches of [`BATCH_ROWS`] ahead: on a machine
+/// with a second core, reading a file costs the run little. The batches go back to the
+/// reading thread once taken, so rows are parsed into the same memory again (no
+/// allocation per row, and none freed on another thread than it was made on). An error
+/// reaches the run after the rows before it, where it would have been read.
+struct ReadAhead {
+    batches: std::sync::mpsc::Receiver<Batch>,
+    returns: std::sync::mpsc::Sender<Vec<Row>>,
+    batch: Vec<Row>,
+    taken: usize,
+    finished: bool,
+    path: PathBuf,
+}
+
+impl ReadAhead {
+    fn start(mut parser: RowParser) -> Result<ReadAhead> {
+        let path = parser.header.path.clone();
+        let (sender, batches) = std::sync::mpsc::sync_channel(BATCHES_AHEAD);
+        let (returns, returned) = std::sync::mpsc::channel::<Vec<Row>>();
+        let columns = parser.specs.len();
+        std::thread::Builder::new()
+            .name("signal-reader".to_string())
+            .spawn(move || {
+                loop {
+                    let mut rows = returned
+                        .try_recv()
+                        .unwrap_or_else(|_| Vec::with_capacity(BATCH_ROWS));
+                    let mut filled = 0;
+                    let last = loop {
+                        if filled == BATCH_ROWS {
+                            break None;
+                        }
+                        if filled == rows.len() {
+                            rows.push(Row::empty(columns));
+                        }
+                        match parser.read_row(&mut rows[filled]) {
+                            Ok(true) => filled += 1,
+                            Ok(false) => break Some(Batch::End),
+                            Err(e) => break Some(Batch::Failed(e)),
+                        }
+                    };
+                    rows.truncate(filled);
+                    // The run has gone (it ended, or failed): stop reading.
+                    if filled > 0 && sender.send(Batch::Rows(rows)).is_err() {
+                        return;
+                    }
+                    if let Some(last) = last {
+                        let _ = sender.send(last);
+                        return;
+                    }
+                }
+            })
+            .map_err(|e| Error::io(&path, e))?;
+        Ok(ReadAhead {
+            batches,
+            returns,
+            batch: Vec::new(),
+            taken: 0,
+            finished: false,
+            path,
+        })
+    }
+
+    /// Copies the next row into `row`; `false` at the end of the file.
+    #[inline]
+    fn next_into(&mut self, row: &mut Row) -> Result<bool> {
+        loop {
+            if let Some(next) = self.batch.get(self.taken) {
+                self.taken += 1;
+                row.line = next.line;
+                row.time_s = next.time_s;
+                row.time_ns = next.time_ns;
+                for (slot, value) in row.values.iter_mut().zip(&next.values) {
+                    slot.assign(value);
+                }
+                return Ok(true);
+            }
+            if self.finished {
+                return Ok(false);
+            }
+            let done = std::mem::take(&mut self.batch);
+            if done.capacity() > 0 {
+                // If the thread has ended, the batch is simply dropped here.
+                let _ = self.returns.send(done);
+            }
+            self.taken = 0;
+            match self.batches.recv() {
+                Ok(Batch::Rows(rows)) => self.batch = rows,
+                Ok(Batch::End) => self.finished = true,
+                Ok(Batch::Failed(e)) => {
+                    self.finished = true;
+                    return Err(e);
+                }
+                Err(_) => {
+                    self.finished = true;
+                    return Err(file_error(
+                        &self.path,
+                        "the thread reading the file stopped".to_string(),
+                    ));
+                }
+            }
+        }
+    }
+}
+
+/// Parses one cell of `kind` (an array: its elements separated by spaces).
+fn parse_cell(
+    text: &str,
+    var_type: VarType,
+    elements: Option<usize>,
+) -> std::result::Result<Value, String> {
+    let kind = var_type.kind();
+    let scalar = |t: &str| -> std::result::Result<Value, String> {
+        let value = match kind {
+            ValueKind::Binary => parse_hex(t).map(Value::Binary),
+            ValueKind::String => Some(Value::String(t.to_string())),
+            // Read as a double and rounded to a float, as FMPy reads every column
+            // and stores a Float32 input's: the same f32 for the same text, and the
+            // same interpolation between them.
+            ValueKind::Float32 => t.parse::<f64>().ok().map(|v| Value::Float32(v as f32)),
+            _ => Value::parse_kind(kind, t),
+        };
+        let value = value.ok_or_else(|| format!("`{t}` is not {}", var_type.with_article()))?;
+        match value.as_f64() {
+            Some(v)
+                if !v.is_finite() && matches!(kind, ValueKind::Float32 | ValueKind::Float64) =>
+            {
+                Err(format!("`{t}` is not a finite number"))
+            }
+            _ => Ok(value),
+        }
+    };
+    match elements {
+        None => scalar(text),
+        Some(n) => {
+            let items = text
+                .split_whitespace()
+                .map(scalar)
+                .collect::<std::result::Result<Vec<_>, _>>()?;
+            if items.len() != n {
+                return Err(format!(
+                    "the array input has {n} elements, and the cell `{text}` has {}",
+                    items.len()
+                ));
+            }
+            Ok(Value::Array(items))
+        }
+    }
+}
+
+/// A finite decimal number (`1`, `-0.5`, `2e-3`), read from the bytes of a cell; the
+/// same double as `str::parse` gives (both round correctly).
+#[inline]
+fn finite_number(bytes: &[u8]) -> Option<f64> {
+    lexical_core::parse::<f64>(bytes)
+        .ok()
+        .filter(|v| v.is_finite())
+}
+
+/// The value at `t` on the line through `(t0, v0)` and `(t1, v1)`, computed as FMPy's
+/// `Input.interpolate` does (`w0 = (t1 - t) / (t1 - t0)`, `w1 = 1 - w0`,
+/// `w0 v0 + w1 v1`), so that the two set the same doubles. fmusim computes
+/// `v0 + (t - t0) (v1 - v0) / (t1 - t0)`, which can differ in the last bits.
+fn interpolate(t0: f64, v0: f64, t1: f64, v1: f64, t: f64) -> f64 {
+    let w0 = (t1 - t) / (t1 - t0);
+    let w1 = 1.0 - w0;
+    w0 * v0 + w1 * v1
+}
+
+impl SignalSource {
+    /// Opens the file of `header` to read the columns `specs` (its header line is
+    /// skipped) and reads its first row: a file without a data row is an error.
+    pub fn open(header: &SignalHeader, specs: Vec<ColumnSpec>) -> Result<SignalSource> {
+        let file: File = crate::import::open_input(&header.path, "a signal file (CSV)")?;
+        let mut parser = RowParser {
+            header: header.clone(),
+            specs: specs.clone(),
+            records: Records::new(BufReader::with_capacity(1 << 16, file), header.delimiter),
+            previous: None,
+        };
+        // The header row.
+        parser.read_raw()?;
+        let mut rows = ReadAhead::start(parser)?;
+        let mut first = Row::empty(specs.len());
+        if !rows.next_into(&mut first)? {
+            return Err(file_error(
+                &header.path,
+                "has a header but no data row".to_string(),
+            ));
+        }
+        Ok(SignalSource {
+            header: header.clone(),
+            specs,
+            rows,
+            current: None,
+            next: Some(first),
+            position_ns: i64::MIN,
+        })
+    }
+
+    /// The file's path.
+    pub fn path(&self) -> &Path {
+        &self.header.path
+    }
+
+    /// Makes the next row the current one and takes the row after it, into the
+    /// storage of the row that was current.
     fn shift(&mut self) -> Result<()> {
         let mut spare = self
             .current
             .take()
             .unwrap_or_else(|| Row::empty(self.specs.len()));
-        let previous = self.next.as_ref().map(|r| (r.time_ns, r.line));
-        let more = self.read_row(previous, &mut spare)?;
+        let more = self.rows.next_into(&mut spare)?;
         self.current = self.next.take();
         self.next = more.then_some(spare);
         Ok(())

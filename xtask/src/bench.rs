@@ -18,6 +18,8 @@
 //! 5. The region-of-attraction grid, `cosim sweep --grid` with 1 and with 2 threads.
 //! 6. The scale benchmark: `cosim info` against FMPy's `read_model_description` on
 //!    modelDescriptions of 10 000 to 400 000 variables (see [`scale`]).
+//! 7. The single-FMU runs: `cosim run MODEL.fmu` on Reference FMUs against FMPy's
+//!    `simulate_fmu`, whole processes (see [`single`](super::single)).
 //!
 //! Linux starts a child's `ru_maxrss` at its parent's resident size when the child
 //! calls `exec` (a process that forks from a 13 MB parent reports at least 13 MB),
@@ -75,23 +77,30 @@ pub struct Options {
     pub grid_rounds: usize,
     /// Timed runs of each reader per size in the scale benchmark (0: skip).
     pub scale_rounds: usize,
+    /// Rounds of the single-FMU runs against FMPy (0: skip).
+    pub single_rounds: usize,
 }
 
 /// One `cosim run` child: wall time and peak resident set size, and the peak of
 /// the helper that started it (the floor under the child's figure).
-struct ChildRun {
-    wall: Duration,
-    max_rss_bytes: u64,
-    floor_bytes: u64,
+pub(crate) struct ChildRun {
+    pub(crate) wall: Duration,
+    pub(crate) max_rss_bytes: u64,
+    pub(crate) floor_bytes: u64,
 }
 
 pub fn bench(options: &Options) -> Result {
     if options.rounds > 0 && (options.runs == 0 || options.fmpy_runs == 0) {
         return Err("--runs and --fmpy-runs must be at least 1".to_string());
     }
-    if options.rounds == 0 && options.grid_rounds == 0 && options.scale_rounds == 0 {
+    if options.rounds == 0
+        && options.grid_rounds == 0
+        && options.scale_rounds == 0
+        && options.single_rounds == 0
+    {
         return Err(
-            "--rounds, --grid-rounds and --scale-rounds are all 0: nothing to measure".to_string(),
+            "--rounds, --grid-rounds, --scale-rounds and --single-rounds are all 0: nothing to measure"
+                .to_string(),
         );
     }
     let root = workspace_root();
@@ -116,6 +125,7 @@ pub fn bench(options: &Options) -> Result {
     )? {
         scale::print_scale(&scale, load_average());
     }
+    super::single::single_fmu_benchmark(&cosim, &python, &root, options.single_rounds)?;
     Ok(())
 }
 
@@ -352,19 +362,28 @@ fn json_output(cmd: &mut Command, what: &str) -> Result<Value> {
 fn cosim_run(cosim: &Path, root: &Path, out_dir: &Path) -> Result<ChildRun> {
     std::fs::create_dir_all(out_dir)
         .map_err(|e| format!("cannot create {}: {e}", out_dir.display()))?;
+    let mut command = vec![cosim.as_os_str().to_owned(), "run".into(), "--out".into()];
+    command.push(out_dir.join("run.mcap").into_os_string());
+    measure_child(&command, root, "cosim run")
+}
+
+/// Runs `command` as a child of a fresh xtask in its helper mode: its wall time from
+/// spawn to exit and its peak resident set size. Fails if the command fails.
+pub(crate) fn measure_child(
+    command: &[std::ffi::OsString],
+    root: &Path,
+    what: &str,
+) -> Result<ChildRun> {
     let xtask = std::env::current_exe().map_err(|e| format!("cannot find xtask itself: {e}"))?;
     let measured = json_output(
         Command::new(xtask)
             .args(["bench", "--"])
-            .arg(cosim)
-            .arg("run")
-            .arg("--out")
-            .arg(out_dir.join("run.mcap"))
+            .args(command)
             .current_dir(root),
-        "measuring cosim run",
+        &format!("measuring {what}"),
     )?;
     if measured["success"] != true {
-        return Err(format!("cosim run failed ({})", measured["status"]));
+        return Err(format!("{what} failed ({})", measured["status"]));
     }
     let bytes = |key: &str| {
         measured[key]

@@ -28,6 +28,7 @@
 mod bench;
 mod cross;
 mod scale;
+mod single;
 
 use clap::{Parser, Subcommand};
 use std::io::{BufRead, BufReader, Write};
@@ -91,6 +92,11 @@ enum Task {
         /// variables; 0 skips it).
         #[arg(long, default_value_t = 3)]
         scale_rounds: usize,
+        /// Rounds of the single-FMU runs (`cosim run MODEL.fmu` against FMPy's
+        /// `simulate_fmu` on Reference FMUs, an input file of a million rows among them;
+        /// 0 skips them).
+        #[arg(long, default_value_t = 3)]
+        single_rounds: usize,
         /// Helper mode, used by the benchmark itself: run COMMAND as a child and print
         /// its peak memory as JSON.
         #[arg(last = true, hide = true, value_name = "COMMAND")]
@@ -181,6 +187,7 @@ fn main() -> ExitCode {
             cosim_runs,
             grid_rounds,
             scale_rounds,
+            single_rounds,
             ..
         } => bench::bench(&bench::Options {
             rounds,
@@ -189,6 +196,7 @@ fn main() -> ExitCode {
             cosim_runs,
             grid_rounds,
             scale_rounds,
+            single_rounds,
         }),
         Task::Crosscheck => package_fmus().and_then(|paths| write_crosscheck_files(&paths)),
     };
