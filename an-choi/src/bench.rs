@@ -802,7 +802,9 @@ pub fn run(options: &BenchOptions) -> Result<BenchReport> {
     let grid = scenario.time_grid()?;
     let mut fmus = Vec::new();
     for entry in scenario.fmus.values() {
-        fmus.push(Fmu::open(&scenario.base_dir.join(&entry.path))?);
+        fmus.push(harness::leftovers::open_fmu(
+            &scenario.base_dir.join(&entry.path),
+        )?);
     }
     let (trajectory, mut fmus) = check_trajectory(&scenario, fmus)?;
     // The same scenario through the FMI 3.0 builds, which must give the same numbers.
@@ -813,7 +815,9 @@ pub fn run(options: &BenchOptions) -> Result<BenchReport> {
     )?;
     let mut fmus3 = Vec::new();
     for entry in scenario3.fmus.values() {
-        fmus3.push(Fmu::open(&scenario3.base_dir.join(&entry.path))?);
+        fmus3.push(harness::leftovers::open_fmu(
+            &scenario3.base_dir.join(&entry.path),
+        )?);
     }
     let (trajectory3, back) = check_trajectory(&scenario3, fmus3)?;
     fmus3 = back;

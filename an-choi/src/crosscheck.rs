@@ -31,7 +31,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use crate::error::Result;
-use harness::import::{Causality, Fmu, VarType};
+use harness::import::{Causality, VarType};
 use harness::scenario::TimeGrid;
 use harness::time::to_seconds;
 
@@ -110,11 +110,11 @@ pub fn ref_opt(grid: &TimeGrid, rel_tol: f64) -> String {
 /// sampled as the [module documentation](self) describes. Start values are the
 /// FMU's defaults.
 pub fn reference_run(path: &Path, grid: &TimeGrid, inputs: &Table) -> Result<Table> {
-    let bad = |message: String| harness::Error::Unsupported {
+    let bad = |message: String| fmi_import::Error::Unsupported {
         fmu: path.to_owned(),
         reason: format!("cross-check reference: {message}"),
     };
-    let fmu = Fmu::open(path)?;
+    let fmu = harness::leftovers::open_fmu(path)?;
     let md = fmu.model_description_arc();
     let expected: Vec<i64> = (0..=grid.steps).map(|k| grid.time_ns(k)).collect();
     if inputs.times_ns != expected {

@@ -36,5 +36,12 @@ pub enum Error {
     },
 }
 
+impl From<fmi_import::Error> for Error {
+    /// An importer's error, as the master reports it.
+    fn from(e: fmi_import::Error) -> Self {
+        Error::Master(e.into())
+    }
+}
+
 /// The study's result type.
 pub type Result<T, E = Error> = std::result::Result<T, E>;

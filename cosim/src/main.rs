@@ -225,7 +225,9 @@ fn run_target(args: &RunArgs) -> Result<RunTarget> {
         }
         (Some(path), _) => {
             let text_error = |e: Error| match e {
-                Error::Io { source, .. } if source.kind() == std::io::ErrorKind::InvalidData => {
+                Error::Import(fmi_import::Error::Io { source, .. })
+                    if source.kind() == std::io::ErrorKind::InvalidData =>
+                {
                     Error::Argument {
                         option: "run",
                         value: path.display().to_string(),
@@ -672,7 +674,7 @@ fn info(fmu: PathBuf) -> Result<()> {
     }
     // A closed stdout ends the listing quietly, as for `out!`.
     let mut stdout = std::io::stdout().lock();
-    let _ = harness::info::write_description(&md, &platforms, &mut stdout)
+    let _ = fmi_import::info::write_description(&md, &platforms, &mut stdout)
         .and_then(|()| stdout.flush());
     // The process ends after this command: freeing a large model's hundreds of
     // thousands of strings one by one would cost a tenth of the parse, for nothing.
@@ -681,7 +683,8 @@ fn info(fmu: PathBuf) -> Result<()> {
 }
 
 fn linearize(fmu: PathBuf, at: Vec<String>, json: bool) -> Result<()> {
-    let linearization = harness::linearize::linearize(&fmu, &at)?;
+    let linearization =
+        fmi_import::linearize::linearize(&fmu, &at, &harness::leftovers::open_options())?;
     if json {
         let text = serde_json::to_string_pretty(&linearization.to_json()).unwrap_or_default();
         outln!("{text}");

@@ -3,7 +3,12 @@
 mod common;
 
 use common::*;
-use harness::linearize::{Interface, linearize};
+use fmi_import::linearize::{Interface, Linearization};
+
+/// `linearize` with the default opening options.
+fn linearize(fmu: &std::path::Path, at: &[String]) -> fmi_import::Result<Linearization> {
+    fmi_import::linearize::linearize(fmu, at, &fmi_import::OpenOptions::default())
+}
 use nalgebra::DMatrix;
 
 /// Table 1 (MODEL.md), unrounded.

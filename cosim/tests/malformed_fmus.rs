@@ -5,8 +5,16 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use common::*;
-use harness::import::{Limits, unpack};
-use harness::{Error, Fmu, Simulation};
+use fmi_import::{Error, Limits, OpenOptions, unpack};
+use harness::{Fmu, Simulation};
+
+/// Opening options with these archive limits.
+fn with(limits: Limits) -> OpenOptions {
+    OpenOptions {
+        limits,
+        ..OpenOptions::default()
+    }
+}
 
 fn open_error(path: &Path) -> Error {
     match Fmu::open(path) {
@@ -111,7 +119,7 @@ fn duplicate_members_are_refused() {
         "{e}"
     );
     // `cosim info` reads the archive without extracting it, and refuses it alike.
-    let e = harness::info::info_of(&path, &Limits::default()).unwrap_err();
+    let e = fmi_import::info::info_of(&path, &Limits::default()).unwrap_err();
     assert!(
         e.to_string().contains("another member has the same path"),
         "{e}"
@@ -138,18 +146,18 @@ fn without_model_description(dir: &Path, name: &str) -> PathBuf {
 fn info_reads_the_archive_as_unpacking_does() {
     // The same description and platforms, without extracting anything.
     for fmu in [plant(), controller()] {
-        let unpacked = unpack(&fmu, &Limits::default()).unwrap();
+        let unpacked = unpack(&fmu, &OpenOptions::default()).unwrap();
         let (md, platforms) = harness::import::inspect(&fmu, &Limits::default()).unwrap();
         assert_eq!(platforms, unpacked.platforms());
         assert_eq!(platforms, ["linux64"]);
         assert_eq!(
-            harness::info::describe(&md, &platforms),
-            harness::info::info_text(&unpacked)
+            fmi_import::info::describe(&md, &platforms),
+            fmi_import::info::info_text(&unpacked)
         );
     }
     let dir = tempfile::tempdir().unwrap();
     let no_description = without_model_description(dir.path(), "none.fmu");
-    let e = harness::info::info_of(&no_description, &Limits::default()).unwrap_err();
+    let e = fmi_import::info::info_of(&no_description, &Limits::default()).unwrap_err();
     assert!(e.to_string().contains("modelDescription.xml"), "{e}");
 }
 
@@ -202,7 +210,9 @@ fn a_second_model_description_member_is_refused_by_name() {
         "{text}"
     );
     // Nothing was unpacked for it: the same error from unpack, before any write.
-    let e = unpack(&path, &Limits::default()).unwrap_err().to_string();
+    let e = unpack(&path, &OpenOptions::default())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("more than one member"), "{e}");
 }
 
@@ -212,7 +222,7 @@ fn size_and_count_limits() {
         max_member_bytes: 64 * 1024,
         ..Limits::default()
     };
-    let e = unpack(&plant(), &limits).expect_err("the .so is larger than 64 KiB");
+    let e = unpack(&plant(), &with(limits)).expect_err("the .so is larger than 64 KiB");
     assert!(matches!(e, Error::TooLarge { .. }), "{e}");
     assert!(
         e.to_string()
@@ -224,14 +234,14 @@ fn size_and_count_limits() {
         max_members: 2,
         ..Limits::default()
     };
-    let e = unpack(&plant(), &limits).expect_err("the FMU has 3 members");
+    let e = unpack(&plant(), &with(limits)).expect_err("the FMU has 3 members");
     assert!(e.to_string().contains("member count"), "{e}");
 
     let limits = Limits {
         max_archive_bytes: 1024,
         ..Limits::default()
     };
-    let e = unpack(&plant(), &limits).expect_err("the FMU is larger than 1 KiB");
+    let e = unpack(&plant(), &with(limits)).expect_err("the FMU is larger than 1 KiB");
     assert!(e.to_string().contains("the archive"), "{e}");
 }
 
@@ -288,8 +298,8 @@ fn model_exchange_only() {
     assert!(matches!(e, Error::Unsupported { .. }), "{e}");
     assert!(e.to_string().contains("Model Exchange only"), "{e}");
     // `cosim info` still describes it.
-    let unpacked = unpack(&path, &Limits::default()).unwrap();
-    assert!(harness::info::info_text(&unpacked).contains("Model Exchange"));
+    let unpacked = unpack(&path, &OpenOptions::default()).unwrap();
+    assert!(fmi_import::info::info_text(&unpacked).contains("Model Exchange"));
 }
 
 #[test]
@@ -318,7 +328,10 @@ fn guid_mismatch_fails_instantiation_with_the_fmus_message() {
         .unwrap()
         .run(&mut [&mut memory])
         .expect_err("a GUID mismatch");
-    assert!(matches!(e, Error::Instantiate { .. }), "{e}");
+    assert!(
+        matches!(e, harness::Error::Import(Error::Instantiate { .. })),
+        "{e}"
+    );
     // The observers were started, told, and finished.
     assert!(matches!(
         memory.end.unwrap().reason,
@@ -484,7 +497,7 @@ fn malformed_fmi3_descriptions_name_what_is_wrong() {
     }
     // Truncated at any point: an error, never a panic.
     let xml = {
-        let fmu = harness::import::unpack(&feedthrough3(), &Limits::default()).unwrap();
+        let fmu = harness::import::unpack(&feedthrough3(), &OpenOptions::default()).unwrap();
         std::fs::read_to_string(fmu.directory().join("modelDescription.xml")).unwrap()
     };
     for cut in (0..xml.len()).step_by(97) {
@@ -625,7 +638,7 @@ fn a_member_stored_twice_with_different_bytes_is_refused_by_its_real_name() {
                 && e.contains("more than one member of this name, with different contents"),
             "{e}"
         );
-        let e = harness::info::info_of(&path, &Limits::default())
+        let e = fmi_import::info::info_of(&path, &Limits::default())
             .unwrap_err()
             .to_string();
         assert!(e.contains("`extra/notes.txt`"), "{e}");

@@ -239,7 +239,7 @@ fn info_streams_the_same_text_as_the_library_and_a_closed_stdout_ends_it_quietly
     let fmu = large_controller(dir.path(), 20_000);
     // Whole: what the library formats, byte for byte.
     let o = cosim(&["info", arg(&fmu)]);
-    let expected = harness::info::info_of(&fmu, &harness::import::Limits::default()).unwrap();
+    let expected = fmi_import::info::info_of(&fmu, &harness::import::Limits::default()).unwrap();
     assert!(expected.len() > 500_000, "{} bytes", expected.len());
     assert_eq!(ok(&o), expected);
     // `| head -c 100`: the reader goes away after the first bytes.

@@ -16,6 +16,21 @@ use std::path::Path;
 /// The prefix of the directories FMUs are unpacked into, followed by the process id.
 pub const UNPACK_PREFIX: &str = "cosim-fmu-";
 
+/// How the master opens FMUs: the default limits, unpacked into
+/// `cosim-fmu-<pid>-*` ([`UNPACK_PREFIX`]), which [`remove_stale`] clears once that
+/// process is gone.
+pub fn open_options() -> fmi_import::OpenOptions {
+    fmi_import::OpenOptions {
+        unpack_prefix: UNPACK_PREFIX,
+        ..Default::default()
+    }
+}
+
+/// Opens the FMU at `path` as the master does ([`open_options`]).
+pub fn open_fmu(path: &Path) -> fmi_import::Result<fmi_import::Fmu> {
+    fmi_import::Fmu::open_with(path, &open_options())
+}
+
 /// The suffix of a partial output file.
 pub(crate) const PARTIAL_SUFFIX: &str = ".cosim-partial";
 

@@ -1,12 +1,13 @@
-//! A fixed-step FMI 2.0 and FMI 3.0 Co-Simulation master that logs to MCAP.
+//! A fixed-step FMI 2.0 and FMI 3.0 co-simulation master that logs to MCAP.
 //!
 //! It runs any FMI 2.0 or FMI 3.0 Co-Simulation FMUs (without clocks), mixed in one
-//! scenario: nothing in it knows a particular model.
+//! scenario, or one FMU on its own: nothing in it knows a particular model.
 //! The `cosim` binary (package `cosim`) is the command line over this library and
-//! the `an-choi` study crate beside it.
+//! the `an-choi` study crate beside it. Importing an FMU (unpacking, the
+//! modelDescription readers, loading, the instances, `info`, `linearize`) is the
+//! [`fmi_import`] crate's, which this master is built on (re-exported as
+//! [`import`]).
 //!
-//! - [`import`]: safe unpacking of `.fmu` archives, `modelDescription.xml` parsing,
-//!   private loading of the binary and a safe [`Instance`](import::Instance) wrapper;
 //! - [`scenario`]: the TOML scenario format and its checks against the model
 //!   descriptions;
 //! - [`signals`]: CSV time series (input files) that feed FMU inputs, read as the run
@@ -15,10 +16,8 @@
 //! - [`observer`]: recording, kept out of the loop: [`McapWriter`], [`CsvWriter`],
 //!   [`MemoryRecorder`], and the stop hook;
 //! - [`summary`]: the end-of-run summary that fits any FMU;
-//! - [`info`]: the text of `cosim info`;
 //! - [`state_file`]: saving every FMU's state at a point and resuming from it
 //!   (`cosim run --save-state`, `--resume`);
-//! - [`linearize`]: `cosim linearize`, A, B, C, D from directional derivatives;
 //! - [`output`]: output files that never destroy what they should not (written
 //!   atomically, devices and FIFOs straight through, links followed, outputs that are
 //!   inputs refused);
@@ -67,10 +66,7 @@
 //! ```
 
 pub mod error;
-pub mod import;
-pub mod info;
 pub mod leftovers;
-pub mod linearize;
 pub mod master;
 pub mod observer;
 pub mod output;
@@ -78,7 +74,12 @@ pub mod scenario;
 pub mod signals;
 pub mod state_file;
 pub mod summary;
-pub mod time;
+
+/// The importer this master is built on ([`fmi_import`]), under the name the master's
+/// code uses for it.
+pub use fmi_import as import;
+/// Simulation time as integer nanoseconds ([`fmi_import::time`]).
+pub use fmi_import::time;
 
 pub use error::{Error, Result};
 pub use import::{Fmu, ModelDescription};

@@ -363,22 +363,7 @@ impl std::fmt::Debug for Simulation {
 #[cold]
 #[inline(never)]
 fn at_time(error: Error, time_ns: i64) -> Error {
-    match error {
-        Error::Fmi {
-            instance,
-            call,
-            status,
-            time_ns: None,
-            message,
-        } => Error::Fmi {
-            instance,
-            call,
-            status,
-            time_ns: Some(time_ns),
-            message,
-        },
-        other => other,
-    }
+    error.at_time(time_ns)
 }
 
 /// The value of a variable that has no start value: zeros of its shape.
@@ -420,7 +405,7 @@ fn set_values(instance: &mut CoSimInstance, values: &[(u32, ValueKind, &Value)])
     instance.set_real(&reals.0, &reals.1)?;
     instance.set_integer(&integers.0, &integers.1)?;
     instance.set_boolean(&booleans.0, &booleans.1)?;
-    instance.set_string(&strings.0, &strings.1)
+    Ok(instance.set_string(&strings.0, &strings.1)?)
 }
 
 /// Everything between `fmi2Instantiate` and `fmi2ExitInitializationMode` for one
@@ -444,7 +429,7 @@ fn prepare(
         .collect();
     values.extend_from_slice(fed);
     set_values(instance, &values)?;
-    instance.enter_initialization_mode(start, stop)
+    Ok(instance.enter_initialization_mode(start, stop)?)
 }
 
 impl Simulation {
@@ -456,7 +441,9 @@ impl Simulation {
         scenario.time_grid()?;
         let mut fmus = Vec::with_capacity(scenario.fmus.len());
         for entry in scenario.fmus.values() {
-            fmus.push(Fmu::open(&scenario.base_dir.join(&entry.path))?);
+            fmus.push(crate::leftovers::open_fmu(
+                &scenario.base_dir.join(&entry.path),
+            )?);
         }
         Simulation::with_fmus(scenario, fmus)
     }
@@ -1383,7 +1370,7 @@ impl Simulation {
         if !matches!(reason, EndReason::Failed(_)) {
             for instance in &mut self.instances {
                 if let Err(e) = instance.terminate() {
-                    first_error.get_or_insert(e);
+                    first_error.get_or_insert(e.into());
                 }
             }
         }
@@ -1559,38 +1546,38 @@ trait ScalarBatches {
 impl ScalarBatches for crate::import::Instance {
     #[inline]
     fn reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<()> {
-        self.get_real(vrs, out)
+        Ok(self.get_real(vrs, out)?)
     }
     #[inline]
     fn integers(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<()> {
-        self.get_integer(vrs, out)
+        Ok(self.get_integer(vrs, out)?)
     }
     #[inline]
     fn booleans(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<()> {
-        self.get_boolean(vrs, out)
+        Ok(self.get_boolean(vrs, out)?)
     }
     #[inline]
     fn strings(&mut self, vrs: &[u32], out: &mut [String]) -> Result<()> {
-        self.get_string(vrs, out)
+        Ok(self.get_string(vrs, out)?)
     }
 }
 
 impl ScalarBatches for crate::import::Instance3 {
     #[inline]
     fn reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<()> {
-        self.get_float64(vrs, out)
+        Ok(self.get_float64(vrs, out)?)
     }
     #[inline]
     fn integers(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<()> {
-        self.get_int32(vrs, out)
+        Ok(self.get_int32(vrs, out)?)
     }
     #[inline]
     fn booleans(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<()> {
-        self.get_boolean(vrs, out)
+        Ok(self.get_boolean(vrs, out)?)
     }
     #[inline]
     fn strings(&mut self, vrs: &[u32], out: &mut [String]) -> Result<()> {
-        self.get_string(vrs, out)
+        Ok(self.get_string(vrs, out)?)
     }
 }
 
@@ -1705,13 +1692,13 @@ fn set_one(
     value: &Value,
 ) -> Result<()> {
     let vrs = [vr];
-    match value {
+    Ok(match value {
         Value::Real(v) if !array => target.set_real(&vrs, &[*v]),
         Value::Integer(v) if !array => target.set_integer(&vrs, &[*v]),
         Value::Boolean(v) if !array => target.set_boolean(&vrs, &[*v]),
         Value::String(v) if !array => target.set_string(&vrs, std::slice::from_ref(v)),
         other => target.set_value(vr, kind, other),
-    }
+    }?)
 }
 
 /// One connection of a type that is not batched: get, check, set, record.

@@ -64,6 +64,8 @@ use crate::import::{
 };
 use crate::signals::{ColumnSpec, Interpolation, SignalHeader};
 use crate::time::{self, TimeError};
+/// "Did you mean" for a misspelled name, as every message of the master writes it.
+pub use fmi_import::did_you_mean;
 
 /// A scenario as written (TOML), plus command-line overrides.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -355,28 +357,6 @@ pub fn is_zip_archive(path: &Path) -> Result<bool> {
     Ok(read == 4 && (magic == *b"PK\x03\x04" || magic == *b"PK\x05\x06"))
 }
 
-/// Best match for a misspelled `name` among `candidates`, as `" (did you mean `x`?)"`.
-pub fn did_you_mean<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> String {
-    let lower = name.to_lowercase();
-    let best = candidates
-        .into_iter()
-        .map(|c| {
-            let distance = if c.to_lowercase() == lower {
-                0
-            } else {
-                strsim::damerau_levenshtein(name, c)
-            };
-            (distance, c)
-        })
-        .min();
-    match best {
-        Some((distance, candidate)) if distance <= (name.chars().count() / 3).max(2) => {
-            format!(" (did you mean `{candidate}`?)")
-        }
-        _ => String::new(),
-    }
-}
-
 /// Line and column (1-based) of a byte offset.
 fn line_column(text: &str, offset: usize) -> (usize, usize) {
     let before = &text[..offset.min(text.len())];
@@ -456,9 +436,11 @@ impl Scenario {
                     .as_ref()
                     .map(|me| me.model_identifier.clone())
             })
-            .ok_or_else(|| Error::Unsupported {
-                fmu: fmu.to_owned(),
-                reason: "declares neither Co-Simulation nor Model Exchange".to_string(),
+            .ok_or_else(|| {
+                Error::Import(fmi_import::Error::Unsupported {
+                    fmu: fmu.to_owned(),
+                    reason: "declares neither Co-Simulation nor Model Exchange".to_string(),
+                })
             })?;
         let de = md.default_experiment.unwrap_or_default();
         let nanos = |what: &str, seconds: f64| -> Result<i64> {

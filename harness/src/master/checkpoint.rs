@@ -3,7 +3,7 @@
 //! step the states are taken, and why resuming is bit-identical: see
 //! [`crate::state_file`].
 
-use super::{Simulation, at_time};
+use super::Simulation;
 use crate::error::{Error, Result};
 use crate::observer::{Observer, RunEnd};
 use crate::state_file::{InstanceState, SavedStates};
@@ -51,7 +51,7 @@ impl Simulation {
             .flatten()
             .collect();
             if !missing.is_empty() {
-                return Err(Error::Unsupported {
+                return Err(Error::Import(fmi_import::Error::Unsupported {
                     fmu: slave.fmu.path().to_owned(),
                     reason: format!(
                         "instance `{}` ({}) does not declare {}, which {what} needs",
@@ -59,7 +59,7 @@ impl Simulation {
                         md.model_name,
                         missing.join(" or ")
                     ),
-                });
+                }));
             }
         }
         Ok(())
@@ -223,7 +223,7 @@ impl Simulation {
         if result.is_err() {
             self.phase = super::Phase::Ended;
         }
-        result.map_err(|e| at_time(e, saved.time_ns))?;
+        result.map_err(|e| Error::from(e).at_time(saved.time_ns))?;
         self.k = saved.point;
         self.cuts = saved.sequence.saturating_sub(saved.point);
         Ok(())

@@ -3,7 +3,7 @@
 use std::borrow::Cow;
 use std::fmt::Write as _;
 
-use crate::import::{Dimension, ModelDescription, ScalarVariable, UnpackedFmu, Value};
+use crate::{Dimension, ModelDescription, ScalarVariable, UnpackedFmu, Value};
 
 fn yes_no(b: bool) -> &'static str {
     if b { "yes" } else { "no" }
@@ -23,8 +23,8 @@ pub fn info_text(fmu: &UnpackedFmu) -> String {
 }
 
 /// [`info_text`] of the FMU at `path`, read from the archive without extracting it.
-pub fn info_of(path: &std::path::Path, limits: &crate::import::Limits) -> crate::Result<String> {
-    let (md, platforms) = crate::import::inspect(path, limits)?;
+pub fn info_of(path: &std::path::Path, limits: &crate::Limits) -> crate::Result<String> {
+    let (md, platforms) = crate::inspect(path, limits)?;
     Ok(describe(&md, &platforms))
 }
 

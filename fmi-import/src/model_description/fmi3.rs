@@ -15,7 +15,7 @@ use super::{
     Attrs, CoSimulation, Dimension, Failure, Initial, ModelDescription, ModelExchange, Parsed,
     Parser, ScalarVariable, Unknown, Value, ValueKind, VarType, Variability,
 };
-use fmi3::schema::VarType as T3;
+use ::fmi3::schema::VarType as T3;
 
 /// An FMI 3.0 variable element whose children (`<Dimension>`, `<Start>`) are still
 /// being read.
@@ -491,7 +491,7 @@ fn variable3(pending: Pending3) -> Parsed<ScalarVariable> {
 mod tests {
     use std::path::Path;
 
-    use crate::import::model_description::{Dimension, ModelDescription, Value, VarType};
+    use crate::model_description::{Dimension, ModelDescription, Value, VarType};
 
     const XML: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="3.0" modelName="Arrays" instantiationToken="{abc}">

@@ -43,9 +43,9 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Complex, DMatrix};
 
+use crate::did_you_mean;
 use crate::error::{Error, Result};
-use crate::import::{Causality, Fmu, Instance, ModelDescription, Value, ValueKind, VarType};
-use crate::scenario::did_you_mean;
+use crate::{Causality, Fmu, Instance, ModelDescription, OpenOptions, Value, ValueKind, VarType};
 
 /// The interface an FMU was linearized through.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -194,7 +194,7 @@ fn set_start(instance: &mut Instance, vr: u32, value: &Value) -> Result<()> {
         other => Err(Error::Fmi {
             instance: instance.name().to_string(),
             call: "fmi2Set",
-            status: crate::import::Status::Error,
+            status: crate::Status::Error,
             time_ns: None,
             message: format!("not called: FMI 2.0 has no {} values", other.type_name()),
         }),
@@ -257,8 +257,8 @@ fn sorted_eigenvalues(a: &DMatrix<f64>) -> Vec<Complex<f64>> {
 /// Linearizes the FMU at `path` at the operating point given by `at`
 /// (`NAME=VALUE`: parameters and inputs by start value, continuous states after
 /// initialization). See the [module documentation](self).
-pub fn linearize(path: &Path, at: &[String]) -> Result<Linearization> {
-    let fmu = Fmu::open(path)?;
+pub fn linearize(path: &Path, at: &[String], options: &OpenOptions) -> Result<Linearization> {
+    let fmu = Fmu::open_with(path, options)?;
     if fmu.is_fmi3() {
         return linearize3(path, &fmu, at);
     }
@@ -454,7 +454,7 @@ fn linearize3(path: &Path, fmu: &Fmu, at: &[String]) -> Result<Linearization> {
         .filter(|&i| {
             let v = &md.variables[i];
             v.causality == Causality::Input
-                && v.variability == crate::import::Variability::Continuous
+                && v.variability == crate::Variability::Continuous
                 && float64(i)
         })
         .collect();
@@ -555,13 +555,11 @@ fn linearize3(path: &Path, fmu: &Fmu, at: &[String]) -> Result<Linearization> {
         ));
         // Column j of [A; C] (or [B; D]): (f(v + h e_j) - f(v - h e_j)) / 2h, with
         // f = (derivatives, outputs).
-        let response = |instance: &mut crate::import::Instance3,
-                        dx: &mut [f64],
-                        y: &mut [f64]|
-         -> Result<()> {
-            instance.get_continuous_state_derivatives(dx)?;
-            instance.get_float64(&output_vrs, y)
-        };
+        let response =
+            |instance: &mut crate::Instance3, dx: &mut [f64], y: &mut [f64]| -> Result<()> {
+                instance.get_continuous_state_derivatives(dx)?;
+                instance.get_float64(&output_vrs, y)
+            };
         let (mut a, mut c) = (DMatrix::zeros(nx, nx), DMatrix::zeros(output_vrs.len(), nx));
         let (mut b, mut d) = (
             DMatrix::zeros(nx, input_vrs.len()),

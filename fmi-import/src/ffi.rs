@@ -29,8 +29,8 @@ use std::ptr::NonNull;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
-use super::{LogMessage, Status};
 use crate::error::Error;
+use crate::{LogMessage, Status};
 
 // The C types, constants, structs and signatures are the shared FMI 2.0
 // vocabulary's (`fmi2::ffi`); the symbol table below is built from its one list.
@@ -347,7 +347,7 @@ pub(super) enum State {
 }
 
 /// A live FMI 2.0 Co-Simulation instance, created by
-/// [`Fmu::instantiate`](crate::import::Fmu::instantiate).
+/// [`Fmu::instantiate`](crate::Fmu::instantiate).
 ///
 /// All methods are safe. Every returned `fmi2Status` is mapped in one place:
 /// `fmi2OK` and `fmi2Warning` are `Ok` (a warning also lands in the log), anything

@@ -1,5 +1,5 @@
 //! `modelDescription.xml` of an FMI 2.0 or FMI 3.0 FMU, parsed with quick-xml (the
-//! FMI 3.0 elements in `model_description3.rs`, by the same parser).
+//! FMI 3.0 elements in `fmi3.rs`, by the same parser).
 //!
 //! Only what an importer needs is kept: the model's identity and GUID, its
 //! Co-Simulation (and Model Exchange) capabilities, the default experiment, log
@@ -22,7 +22,7 @@ use crate::error::{Error, Result};
 // ([`ScalarVariable::structural`]), as FMI 3.0 rules them.
 pub use fmi2::schema::{Causality, Initial, Variability};
 
-pub use super::types::{Value, ValueKind, VarType};
+pub use crate::types::{Value, ValueKind, VarType};
 
 /// One `<Dimension>` of an FMI 3.0 array variable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -1024,9 +1024,8 @@ impl<'a> Parser<'a> {
     }
 }
 
-#[path = "model_description3.rs"]
-mod fmi3_reader;
-use fmi3_reader::{Pending3, RawUnknown3};
+mod fmi3;
+use fmi3::{Pending3, RawUnknown3};
 
 #[cfg(test)]
 mod tests {

@@ -52,9 +52,14 @@
 
 mod archive;
 mod cosim_instance;
+pub mod error;
 mod ffi;
 mod ffi3;
+pub mod info;
+pub mod linearize;
 pub mod model_description;
+mod names;
+pub mod time;
 mod types;
 
 use std::fmt;
@@ -69,10 +74,11 @@ pub use model_description::{
     Causality, CoSimulation, DefaultExperiment, Dimension, Initial, LogCategory, ModelDescription,
     ModelExchange, ScalarVariable, Unknown, Value, ValueKind, VarType, Variability,
 };
-pub(crate) use types::push_hex;
+pub use types::push_hex;
 pub use types::{hex, parse_hex};
 
-use crate::error::{Error, Result};
+pub use error::{Error, Result};
+pub use names::did_you_mean;
 
 /// The FMI platform directory and library extension of this build.
 #[cfg(all(target_os = "linux", target_pointer_width = "64"))]
@@ -208,18 +214,35 @@ pub struct UnpackedFmu {
     warnings: Vec<String>,
 }
 
-/// Extracts `path` into a fresh temporary directory and parses its
-/// `modelDescription.xml`.
-pub fn unpack(path: &Path, limits: &Limits) -> Result<UnpackedFmu> {
+/// How an FMU is opened: the safety limits of its archive, and the name its temporary
+/// directory starts with (followed by the process id and a random part, so that a
+/// program can recognize, and remove, what a killed run of its own left behind).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct OpenOptions {
+    /// The archive's limits.
+    pub limits: Limits,
+    /// The prefix of the temporary directory the archive is extracted into.
+    pub unpack_prefix: &'static str,
+}
+
+impl Default for OpenOptions {
+    /// The default [`Limits`], directories `fmi-import-<pid>-*`.
+    fn default() -> Self {
+        OpenOptions {
+            limits: Limits::default(),
+            unpack_prefix: "fmi-import-",
+        }
+    }
+}
+
+/// Extracts `path` into a fresh temporary directory (see [`OpenOptions`]) and parses
+/// its `modelDescription.xml`.
+pub fn unpack(path: &Path, options: &OpenOptions) -> Result<UnpackedFmu> {
     let directory = tempfile::Builder::new()
-        .prefix(&format!(
-            "{}{}-",
-            crate::leftovers::UNPACK_PREFIX,
-            std::process::id()
-        ))
+        .prefix(&format!("{}{}-", options.unpack_prefix, std::process::id()))
         .tempdir()
         .map_err(|e| Error::io(std::env::temp_dir(), e))?;
-    let (_, warnings) = archive::extract(path, directory.path(), limits)?;
+    let (_, warnings) = archive::extract(path, directory.path(), &options.limits)?;
     let xml_path = directory.path().join("modelDescription.xml");
     if !xml_path.is_file() {
         return Err(Error::MissingModelDescription {
@@ -471,7 +494,12 @@ impl fmt::Debug for Fmu {
 impl Fmu {
     /// [`unpack`] with the default [`Limits`], then [`UnpackedFmu::load`].
     pub fn open(path: &Path) -> Result<Fmu> {
-        unpack(path, &Limits::default())?.load()
+        Fmu::open_with(path, &OpenOptions::default())
+    }
+
+    /// [`unpack`] with `options`, then [`UnpackedFmu::load`].
+    pub fn open_with(path: &Path, options: &OpenOptions) -> Result<Fmu> {
+        unpack(path, options)?.load()
     }
 
     /// The `.fmu` file.
@@ -479,13 +507,13 @@ impl Fmu {
         &self.path
     }
 
-    /// The parsed model description.
     /// What loading accepted but is worth saying: an archive member stored twice
     /// with the same bytes, say.
     pub fn warnings(&self) -> &[String] {
         &self.warnings
     }
 
+    /// The parsed model description.
     pub fn model_description(&self) -> &ModelDescription {
         &self.model_description
     }

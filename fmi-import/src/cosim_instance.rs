@@ -10,9 +10,9 @@
 //! [`get_value`](CoSimInstance::get_value) and [`set_value`](CoSimInstance::set_value),
 //! one variable per call, into values whose buffers are reused.
 
-use super::ffi3::Instance3;
-use super::{Instance, LogMessage, Status, Value, ValueKind};
 use crate::error::Error;
+use crate::ffi3::Instance3;
+use crate::{Instance, LogMessage, Status, Value, ValueKind};
 
 /// A Co-Simulation instance of an FMI 2.0 or FMI 3.0 FMU.
 #[derive(Debug)]

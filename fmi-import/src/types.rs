@@ -337,7 +337,7 @@ pub fn hex(bytes: &[u8]) -> String {
 }
 
 /// Appends the lowercase hexadecimal text of `bytes`.
-pub(crate) fn push_hex(text: &mut Vec<u8>, bytes: &[u8]) {
+pub fn push_hex(text: &mut Vec<u8>, bytes: &[u8]) {
     const DIGITS: &[u8; 16] = b"0123456789abcdef";
     for &b in bytes {
         text.push(DIGITS[usize::from(b >> 4)]);

@@ -19,11 +19,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use fmi3::ffi::{FMI3_OK, fmi3Binary, fmi3Instance, fmi3Status, fmi3String};
 
-use super::ffi::{
+use crate::error::Error;
+use crate::ffi::{
     LoadFailure, LogSink, State, bind_symbol, open_private, status_failure, string_from,
 };
-use super::{LogMessage, Status};
-use crate::error::Error;
+use crate::{LogMessage, Status};
 
 /// Declares the table of the common and Co-Simulation functions from the shared list.
 macro_rules! function_table {

@@ -10,7 +10,7 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use harness::ModelDescription;
+use fmi_import::ModelDescription;
 
 /// Far above a linear parse of either document (seconds in a debug build), far
 /// below the quadratic one (hours for 400 000 variables).
