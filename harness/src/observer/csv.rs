@@ -62,7 +62,7 @@ impl<W: Write> CsvWriter<W> {
     }
 
     /// Columns as for one FMU on its own: bare variable names, and by default the
-    /// FMU's outputs (see the [module documentation](self)).
+    /// FMU's outputs (see [`CsvWriter`]).
     pub fn single_fmu(mut self) -> Self {
         self.single_fmu = true;
         self
