@@ -31,7 +31,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use crate::error::Result;
-use harness::import::{Causality, VarType};
+use harness::import::{Causality, Experiment, Interface, StepResult, VarType};
 use harness::scenario::TimeGrid;
 use harness::time::to_seconds;
 
@@ -145,7 +145,7 @@ pub fn reference_run(path: &Path, grid: &TimeGrid, inputs: &Table) -> Result<Tab
     }) {
         return Err(bad(format!("`{extra}` in the input table is not an input")).into());
     }
-    let outputs: Vec<&harness::import::ScalarVariable> = md
+    let outputs: Vec<&harness::import::Variable> = md
         .outputs
         .iter()
         .map(|u| &md.variables[u.variable])
@@ -153,19 +153,23 @@ pub fn reference_run(path: &Path, grid: &TimeGrid, inputs: &Table) -> Result<Tab
         .collect();
     let output_vrs: Vec<u32> = outputs.iter().map(|v| v.value_reference).collect();
 
-    let mut instance = fmu.instantiate("reference", false)?;
+    let mut instance = fmu.instantiate("reference", Interface::CoSimulation, false)?;
     let set_inputs = |instance: &mut harness::import::Instance, k: usize| {
         let values: Vec<f64> = input_columns.iter().map(|&j| inputs.rows[k][j]).collect();
-        instance.set_real(&input_vrs, &values)
+        instance.set_float64(&input_vrs, &values)
     };
     let mut rows = Vec::with_capacity(expected.len());
     let mut read = |instance: &mut harness::import::Instance| -> Result<()> {
         let mut row = vec![0.0; output_vrs.len()];
-        instance.get_real(&output_vrs, &mut row)?;
+        instance.get_float64(&output_vrs, &mut row)?;
         rows.push(row);
         Ok(())
     };
-    instance.setup_experiment(to_seconds(grid.start_ns), Some(to_seconds(grid.stop_ns)))?;
+    instance.set_up_experiment(Experiment {
+        start: to_seconds(grid.start_ns),
+        stop: Some(to_seconds(grid.stop_ns)),
+        tolerance: None,
+    })?;
     instance.enter_initialization_mode()?;
     set_inputs(&mut instance, 0)?;
     instance.exit_initialization_mode()?;
@@ -173,7 +177,16 @@ pub fn reference_run(path: &Path, grid: &TimeGrid, inputs: &Table) -> Result<Tab
     let h = to_seconds(grid.step_ns);
     for (k, &t) in expected[..expected.len() - 1].iter().enumerate() {
         set_inputs(&mut instance, k)?;
-        instance.do_step(to_seconds(t), h)?;
+        if let StepResult::Ended {
+            signal, message, ..
+        } = instance.do_step(to_seconds(t), h)?
+        {
+            return Err(bad(format!(
+                "it ended the run at t = {} s ({signal}: {message})",
+                to_seconds(t)
+            ))
+            .into());
+        }
         read(&mut instance)?;
     }
     instance.terminate()?;

@@ -119,14 +119,18 @@ fn coupled_plant_differs_from_eq_26() {
 /// Central differences of fmi2GetDerivatives through a Model Exchange instance.
 fn finite_difference_a(theta: f64, theta_dot: f64, u: f64) -> DMatrix<f64> {
     let fmu = harness::Fmu::open(&plant()).unwrap();
-    let mut instance = fmu.instantiate_model_exchange("fd", false).unwrap();
-    instance.setup_experiment(0.0, None).unwrap();
-    instance.set_real(&[0], &[u]).unwrap();
+    let mut instance = fmu
+        .instantiate("fd", harness::import::Interface::ModelExchange, false)
+        .unwrap();
+    instance
+        .set_up_experiment(harness::import::Experiment::default())
+        .unwrap();
+    instance.set_float64(&[0], &[u]).unwrap();
     instance.enter_initialization_mode().unwrap();
     instance.exit_initialization_mode().unwrap();
     assert!(
         !instance
-            .new_discrete_states()
+            .update_discrete_states()
             .unwrap()
             .new_discrete_states_needed
     );

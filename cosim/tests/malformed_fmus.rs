@@ -313,7 +313,7 @@ fn guid_mismatch_fails_instantiation_with_the_fmus_message() {
     // Parsing and loading succeed; fmi2Instantiate returns NULL.
     let fmu = Fmu::open(&path).unwrap();
     let e = fmu
-        .instantiate("plant", false)
+        .instantiate("plant", harness::import::Interface::CoSimulation, false)
         .expect_err("a GUID mismatch");
     assert!(matches!(e, Error::Instantiate { .. }), "{e}");
     let text = e.to_string();

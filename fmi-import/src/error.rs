@@ -166,6 +166,23 @@ pub enum Error {
         message: String,
     },
 
+    /// The discrete states still needed an update after `updates` updates in a row
+    /// (an event iteration that does not settle).
+    #[error(
+        "{instance}: the event iteration did not settle after {updates} {call} calls{}",
+        at_time(*time_ns)
+    )]
+    EventIteration {
+        /// The instance name.
+        instance: String,
+        /// `fmi2NewDiscreteStates` or `fmi3UpdateDiscreteStates`.
+        call: &'static str,
+        /// How many updates were made.
+        updates: usize,
+        /// The time of the event, if during the run.
+        time_ns: Option<i64>,
+    },
+
     /// `cosim linearize` cannot linearize the FMU (as asked).
     #[error("{}: linearize: {message}", fmu.display())]
     Linearize {
@@ -239,6 +256,17 @@ impl Error {
                 status,
                 time_ns: Some(time_ns),
                 message,
+            },
+            Error::EventIteration {
+                instance,
+                call,
+                updates,
+                time_ns: None,
+            } => Error::EventIteration {
+                instance,
+                call,
+                updates,
+                time_ns: Some(time_ns),
             },
             other => other,
         }

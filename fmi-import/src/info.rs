@@ -3,7 +3,7 @@
 use std::borrow::Cow;
 use std::fmt::Write as _;
 
-use crate::{Dimension, ModelDescription, ScalarVariable, UnpackedFmu, Value};
+use crate::{Dimension, ModelDescription, UnpackedFmu, Value, Variable};
 
 fn yes_no(b: bool) -> &'static str {
     if b { "yes" } else { "no" }
@@ -61,7 +61,7 @@ fn pass_on(out: &mut String, dest: &mut dyn std::io::Write) -> std::io::Result<(
 
 /// The cells of `v`'s row in the variable table. They borrow from the description
 /// where they can.
-fn cells<'m>(md: &'m ModelDescription, v: &'m ScalarVariable) -> [Cow<'m, str>; 7] {
+fn cells<'m>(md: &'m ModelDescription, v: &'m Variable) -> [Cow<'m, str>; 7] {
     // An array's type shows its dimensions: `Float64[3]`, `Int8[n, 2]`.
     let var_type = if v.is_array() {
         let dims: Vec<String> = v

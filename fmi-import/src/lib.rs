@@ -1,64 +1,94 @@
-//! Importing FMI 2.0 and FMI 3.0 Co-Simulation FMUs: unpack, parse, load,
-//! instantiate.
+//! Importing FMI 2.0 and FMI 3.0 FMUs: unpack, check, parse, load, instantiate and
+//! drive them, for Co-Simulation and Model Exchange, through one safe [`Instance`]
+//! type for both standards.
+//!
+//! ```
+//! use fmi_import::{Experiment, Fmu, Interface, StepResult};
+//!
+//! # fn main() -> fmi_import::Result<()> {
+//! // A Modelica Reference FMU (FMI 3.0; the FMI 2.0 build works the same).
+//! let path = std::path::Path::new("../../shared/reference-fmus/fmi3/BouncingBall.fmu");
+//! let fmu = Fmu::open(path)?;
+//! let md = fmu.model_description();
+//! let (_, h) = md.variable("h").expect("BouncingBall has a height h");
+//! let h = h.value_reference;
+//!
+//! let mut ball = fmu.instantiate("ball", Interface::CoSimulation, false)?;
+//! ball.set_up_experiment(Experiment { start: 0.0, stop: Some(1.0), tolerance: None })?;
+//! ball.enter_initialization_mode()?;
+//! ball.exit_initialization_mode()?;
+//! let mut height = [0.0];
+//! ball.get_float64(&[h], &mut height)?;
+//! assert_eq!(height[0], 1.0);
+//! for k in 0..100 {
+//!     let t = k as f64 * 0.01;
+//!     assert_eq!(ball.do_step(t, 0.01)?, StepResult::Completed);
+//! }
+//! ball.get_float64(&[h], &mut height)?;
+//! assert!(height[0] < 1.0, "the ball has fallen and bounced");
+//! ball.terminate()?;
+//! # Ok(())
+//! # }
+//! ```
+//!
+//! # Steps
+//!
+//! 1. [`unpack`] extracts the archive into a temporary directory (see [`Limits`]:
+//!    unsafe names, links, sizes and member counts are refused, not skipped) and parses
+//!    `modelDescription.xml` into a [`ModelDescription`] (either standard's XML).
+//!    [`inspect`] does the same checks without extracting: all that `cosim info`
+//!    needs.
+//! 2. [`UnpackedFmu::load`] checks that the FMU supports Co-Simulation, that
+//!    `binaries/<platform>/<modelIdentifier>.<ext>` exists ([`PLATFORM`]), loads it privately (`RTLD_LOCAL`), binds the common and
+//!    Co-Simulation functions (failing with the first missing one, as FMPy does) and
+//!    checks that the binary reports its standard's version. FMI 3.0 FMUs with Clock
+//!    variables are refused: neither event mode nor clocks are used.
+//! 3. [`Fmu::instantiate`] creates an [`Instance`] for Co-Simulation or Model Exchange
+//!    (whose functions are bound then, so that a binary without them still loads for
+//!    Co-Simulation), with the GUID or instantiation token of the XML.
+//!
+//! [`linearize`](linearize::linearize) linearizes an FMU at an operating point from
+//! its directional derivatives; [`info`] describes one.
+//!
+//! # One instance for both standards
+//!
+//! [`Instance`] is written once. What FMI 2.0 and 3.0 spell differently (the bound
+//! function tables, built from the vocabularies' one lists [`fmi2::fmi2_functions!`]
+//! and [`fmi3::fmi3_functions!`]; the call names; status codes; argument
+//! conventions) is the private `Standard` trait's, implemented once per standard. All
+//! unsafe code is in the private `standard`, `library`, `log` and `instance` modules;
+//! everything public is safe.
 //!
 //! # Why libloading directly, and not the `fmi-rs` crate
 //!
-//! `fmi-rs` 0.3 builds here and has a complete FMI 2.0 binding, but this master uses
+//! `fmi-rs` 0.3 builds here and has a complete FMI 2.0 binding, but this crate uses
 //! `libloading` (and `quick-xml` and `zip`, which `fmi-rs` itself is built on) directly,
 //! for four reasons:
 //!
 //! - **Unpacking.** `fmi-rs` extracts with `ZipFile::enclosed_name`, which silently
 //!   skips unsafe names instead of refusing the archive, does not refuse symbolic links,
-//!   and has no size or member-count limits. The issue asks for all of those.
+//!   and has no size or member-count limits.
 //! - **Logging.** Its logger formats the variadic message in a small C shim that
-//!   stores the Rust callback in a process-wide `static`: two FMUs (or two masters in
+//!   stores the Rust callback in a process-wide `static`: two FMUs (or two importers in
 //!   one process) share it. Here each instance has its own boxed log sink, passed as
-//!   `componentEnvironment`.
-//! - **Status handling.** Its methods return the raw `fmi2Status`; the wrapper here
-//!   turns it into a `Result` in one place and tracks the instance state so that `Drop`
-//!   terminates and frees correctly, and never calls anything after `fmi2Fatal`.
+//!   the callback environment.
+//! - **Status handling.** Its methods return the raw `fmi2Status`; here a status
+//!   becomes a `Result` in one place, and the instance tracks its state so that `Drop`
+//!   terminates and frees correctly, and never calls anything after a Fatal status.
 //! - **Weight.** It pulls in a templating engine, a second XML parser, CSV, URL, a C
-//!   build (`cc`) and more, on a 2-core machine, for the ~40 lines of symbol binding
-//!   that are actually needed.
-//!
-//! All unsafe code is in the private `ffi` (FMI 2.0) and `ffi3` (FMI 3.0) modules;
-//! everything public is safe.
-//!
-//! # FMI 3.0
-//!
-//! The same steps take an FMI 3.0 FMU: the reader sees `fmiVersion="3.0"` and reads
-//! the FMI 3.0 elements (`model_description3.rs`), [`UnpackedFmu::load`] takes the
-//! binary from `binaries/<platform tuple>/` ([`PLATFORM3`]) and binds the common and
-//! Co-Simulation functions of [`fmi3::fmi3_functions!`], and
-//! [`Fmu::instantiate_co_simulation`] gives a [`CoSimInstance`], the one type the
-//! master drives for either standard. Refused at load, with the reason: an FMU
-//! without `<CoSimulation>` (Model Exchange or Scheduled Execution only) and one with
-//! Clock variables (this master uses neither event mode nor clocks). FMU states
-//! (`--save-state`, `--resume`) go through [`CoSimInstance::serialize_state`];
-//! `cosim linearize` through [`Fmu::instantiate_model_exchange3`].
-//!
-//! # Steps
-//!
-//! 1. [`unpack`] extracts the archive into a temporary directory (see [`Limits`]) and
-//!    parses `modelDescription.xml` into a [`ModelDescription`]. This is all that
-//!    `cosim info` needs.
-//! 2. [`UnpackedFmu::load`] checks that the FMU supports Co-Simulation, that
-//!    `binaries/<platform>/<modelIdentifier>.<ext>` exists, loads it privately
-//!    (`RTLD_LOCAL`), binds every FMI 2.0 function and checks `fmi2GetVersion`
-//!    (FMI 3.0: see below).
-//! 3. [`Fmu::instantiate`] calls `fmi2Instantiate` with the GUID from the XML and
-//!    returns an [`Instance`]; [`Fmu::instantiate_model_exchange`] does the same for
-//!    Model Exchange (for an FMU that declares both interfaces in one binary).
+//!   build (`cc`) and more, for the ~40 lines of symbol binding that are actually
+//!   needed.
 
 mod archive;
-mod cosim_instance;
 pub mod error;
-mod ffi;
-mod ffi3;
 pub mod info;
+mod instance;
+mod library;
 pub mod linearize;
+mod log;
 pub mod model_description;
 mod names;
+mod standard;
 pub mod time;
 mod types;
 
@@ -66,53 +96,76 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use library::{Library, LoadFailure};
+
 pub use archive::{Limits, open_input, read_input_text};
-pub use cosim_instance::{CoSimInstance, StepResult};
-pub use ffi::{EventInfo, Instance, InterfaceType};
-pub use ffi3::{Instance3, StepEnd};
+pub use instance::{Experiment, Instance, StepResult};
 pub use model_description::{
     Causality, CoSimulation, DefaultExperiment, Dimension, Initial, LogCategory, ModelDescription,
-    ModelExchange, ScalarVariable, Unknown, Value, ValueKind, VarType, Variability,
+    ModelExchange, Unknown, Value, ValueKind, VarType, Variability, Variable,
 };
+pub use standard::EventInfo;
 pub use types::push_hex;
 pub use types::{hex, parse_hex};
 
 pub use error::{Error, Result};
 pub use names::did_you_mean;
 
-/// The FMI platform directory and library extension of this build.
-#[cfg(all(target_os = "linux", target_pointer_width = "64"))]
-pub const PLATFORM: (&str, &str) = ("linux64", "so");
-/// The FMI platform directory and library extension of this build.
-#[cfg(all(target_os = "macos", target_pointer_width = "64"))]
-pub const PLATFORM: (&str, &str) = ("darwin64", "dylib");
-/// The FMI platform directory and library extension of this build.
-#[cfg(all(target_os = "windows", target_pointer_width = "64"))]
-pub const PLATFORM: (&str, &str) = ("win64", "dll");
-/// The FMI platform directory and library extension of this build.
-#[cfg(not(any(
-    all(target_os = "linux", target_pointer_width = "64"),
-    all(target_os = "macos", target_pointer_width = "64"),
-    all(target_os = "windows", target_pointer_width = "64")
-)))]
-pub const PLATFORM: (&str, &str) = ("linux32", "so");
+/// Where an FMU keeps the binary for this build's platform:
+/// `binaries/<directory>/<modelIdentifier>.<extension>`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Platform {
+    /// The FMI 2.0 platform directory (`linux64`).
+    pub fmi2: &'static str,
+    /// The FMI 3.0 platform tuple (`x86_64-linux`).
+    pub fmi3: &'static str,
+    /// The shared-library extension (`so`).
+    pub extension: &'static str,
+}
 
-/// The FMI 3.0 platform tuple directory and library extension of this build.
+impl Platform {
+    /// The directory of the binaries of `binaries/` for FMI 3.0 (`fmi3`) or 2.0.
+    pub fn directory(&self, fmi3: bool) -> &'static str {
+        if fmi3 { self.fmi3 } else { self.fmi2 }
+    }
+}
+
+/// This build's platform.
 #[cfg(all(target_os = "linux", target_arch = "x86_64"))]
-pub const PLATFORM3: (&str, &str) = ("x86_64-linux", "so");
-/// The FMI 3.0 platform tuple directory and library extension of this build.
+pub const PLATFORM: Platform = Platform {
+    fmi2: "linux64",
+    fmi3: "x86_64-linux",
+    extension: "so",
+};
+/// This build's platform.
 #[cfg(all(target_os = "linux", target_arch = "aarch64"))]
-pub const PLATFORM3: (&str, &str) = ("aarch64-linux", "so");
-/// The FMI 3.0 platform tuple directory and library extension of this build.
+pub const PLATFORM: Platform = Platform {
+    fmi2: "linux64",
+    fmi3: "aarch64-linux",
+    extension: "so",
+};
+/// This build's platform.
 #[cfg(all(target_os = "macos", target_arch = "x86_64"))]
-pub const PLATFORM3: (&str, &str) = ("x86_64-darwin", "dylib");
-/// The FMI 3.0 platform tuple directory and library extension of this build.
+pub const PLATFORM: Platform = Platform {
+    fmi2: "darwin64",
+    fmi3: "x86_64-darwin",
+    extension: "dylib",
+};
+/// This build's platform.
 #[cfg(all(target_os = "macos", target_arch = "aarch64"))]
-pub const PLATFORM3: (&str, &str) = ("aarch64-darwin", "dylib");
-/// The FMI 3.0 platform tuple directory and library extension of this build.
+pub const PLATFORM: Platform = Platform {
+    fmi2: "darwin64",
+    fmi3: "aarch64-darwin",
+    extension: "dylib",
+};
+/// This build's platform.
 #[cfg(all(target_os = "windows", target_arch = "x86_64"))]
-pub const PLATFORM3: (&str, &str) = ("x86_64-windows", "dll");
-/// The FMI 3.0 platform tuple directory and library extension of this build.
+pub const PLATFORM: Platform = Platform {
+    fmi2: "win64",
+    fmi3: "x86_64-windows",
+    extension: "dll",
+};
+/// This build's platform.
 #[cfg(not(any(
     all(target_os = "linux", target_arch = "x86_64"),
     all(target_os = "linux", target_arch = "aarch64"),
@@ -120,7 +173,11 @@ pub const PLATFORM3: (&str, &str) = ("x86_64-windows", "dll");
     all(target_os = "macos", target_arch = "aarch64"),
     all(target_os = "windows", target_arch = "x86_64")
 )))]
-pub const PLATFORM3: (&str, &str) = ("x86-linux", "so");
+pub const PLATFORM: Platform = Platform {
+    fmi2: "linux32",
+    fmi3: "x86-linux",
+    extension: "so",
+};
 
 /// An `fmi2Status` (or the `fmi3Status` of the same value: see
 /// [`named_for`](Status::named_for)).
@@ -379,7 +436,7 @@ impl UnpackedFmu {
                 });
             }
         }
-        let (platform, extension) = if fmi3 { PLATFORM3 } else { PLATFORM };
+        let (platform, extension) = (PLATFORM.directory(fmi3), PLATFORM.extension);
         let member = format!("binaries/{platform}/{}.{extension}", cs.model_identifier);
         let binary = self.directory.path().join(&member);
         if !binary.is_file() {
@@ -397,77 +454,39 @@ impl UnpackedFmu {
         }
         let directory = Arc::new(self.directory);
         let load_error = |failure| match failure {
-            ffi::LoadFailure::Open(source) => Error::LoadLibrary {
+            LoadFailure::Open(source) => Error::LoadLibrary {
                 fmu: fmu.clone(),
                 member: member.clone(),
                 source,
             },
-            ffi::LoadFailure::MissingSymbol(symbol) => Error::MissingSymbol {
+            LoadFailure::MissingSymbol(symbol) => Error::MissingSymbol {
                 fmu: fmu.clone(),
                 member: member.clone(),
                 symbol,
             },
         };
+        let library =
+            Library::load(&binary, Arc::clone(&directory), fmi3, true).map_err(load_error)?;
+        library
+            .standard()
+            .check_binary(&member)
+            .map_err(|reason| Error::Unsupported {
+                fmu: fmu.clone(),
+                reason,
+            })?;
         let resources = directory.path().join("resources");
-        if fmi3 {
-            let library =
-                ffi3::Library3::load(&binary, Arc::clone(&directory)).map_err(load_error)?;
-            let version = library.version();
-            if !version.starts_with("3.") {
-                return Err(Error::Unsupported {
-                    fmu,
-                    reason: format!(
-                        "`{member}` reports fmi3GetVersion() = \"{version}\", not \"3.0\""
-                    ),
-                });
-            }
-            let mut resource_path = std::path::absolute(&resources)
-                .unwrap_or(resources)
-                .to_string_lossy()
-                .into_owned();
-            resource_path.push(std::path::MAIN_SEPARATOR);
-            return Ok(Fmu {
-                warnings: self.warnings,
-                path: self.path,
-                resource_uri: resource_path,
-                model_description: Arc::new(self.model_description),
-                library: Loaded::Fmi3(Arc::new(library)),
-            });
-        }
-        let library = ffi::Library::load(&binary, Arc::clone(&directory)).map_err(load_error)?;
-        let version = library.version();
-        if version != "2.0" {
-            return Err(Error::Unsupported {
-                fmu,
-                reason: format!("`{member}` reports fmi2GetVersion() = \"{version}\", not \"2.0\""),
-            });
-        }
-        let platform = library.types_platform();
-        if platform != "default" {
-            return Err(Error::Unsupported {
-                fmu,
-                reason: format!(
-                    "`{member}` reports fmi2GetTypesPlatform() = \"{platform}\", not \"default\""
-                ),
-            });
-        }
         Ok(Fmu {
             warnings: self.warnings,
             path: self.path,
-            resource_uri: file_uri(&resources),
+            resource_uri: library.standard().resource_location(&resources),
+            model_identifier: cs.model_identifier.clone(),
             model_description: Arc::new(self.model_description),
-            library: Loaded::Fmi2(Arc::new(library)),
+            library: Arc::new(library),
         })
     }
 }
 
-/// The loaded binary, of either standard.
-enum Loaded {
-    Fmi2(Arc<ffi::Library>),
-    Fmi3(Arc<ffi3::Library3>),
-}
-
-/// A loaded FMI 2.0 or FMI 3.0 Co-Simulation FMU, ready to instantiate.
+/// A loaded FMI 2.0 or FMI 3.0 FMU, ready to instantiate.
 ///
 /// Every `Fmu` is its own copy: opening the same file twice unpacks and loads it
 /// twice, so even an FMU with global state cannot couple two instances.
@@ -478,8 +497,10 @@ pub struct Fmu {
     /// FMI 2.0: the `file:` URI of `resources`; FMI 3.0: its native path, ending in
     /// a separator.
     resource_uri: String,
+    /// The `modelIdentifier` of the binary loaded.
+    model_identifier: String,
     model_description: Arc<ModelDescription>,
-    library: Loaded,
+    library: Arc<Library>,
 }
 
 impl fmt::Debug for Fmu {
@@ -531,162 +552,82 @@ impl Fmu {
 
     /// Whether it is an FMI 3.0 FMU.
     pub fn is_fmi3(&self) -> bool {
-        matches!(self.library, Loaded::Fmi3(_))
+        self.model_description.is_fmi3()
     }
 
-    fn fmi2_library(&self, what: &str) -> Result<&Arc<ffi::Library>> {
-        match &self.library {
-            Loaded::Fmi2(library) => Ok(library),
-            Loaded::Fmi3(_) => Err(Error::Unsupported {
+    /// Instantiates for `interface`: `fmi2Instantiate` with the GUID from
+    /// `modelDescription.xml`, or `fmi3InstantiateCoSimulation` (no event mode, no
+    /// early return, no intermediate update) or `fmi3InstantiateModelExchange` with the
+    /// instantiation token. A NULL result (a GUID mismatch, for instance) is
+    /// [`Error::Instantiate`] with the FMU's own message. `logging_on` enables the
+    /// FMU's debug logging.
+    ///
+    /// Model Exchange needs `<ModelExchange>` with the `modelIdentifier` of the binary
+    /// loaded (one binary for both interfaces); its functions are bound now.
+    pub fn instantiate(
+        &self,
+        name: &str,
+        interface: Interface,
+        logging_on: bool,
+    ) -> Result<Instance> {
+        let md = &self.model_description;
+        if interface == Interface::ModelExchange {
+            let unsupported = |reason: String| Error::Unsupported {
                 fmu: self.path.clone(),
-                reason: format!("it is an FMI 3.0 FMU, and {what} supports FMI 2.0 only"),
-            }),
+                reason,
+            };
+            let Some(me) = &md.model_exchange else {
+                return Err(unsupported(
+                    "the FMU does not declare Model Exchange (no <ModelExchange> element)".into(),
+                ));
+            };
+            if me.model_identifier != self.model_identifier {
+                return Err(unsupported(format!(
+                    "its Model Exchange binary `{}` differs from the Co-Simulation one; only \
+                     FMUs with one binary for both are supported",
+                    me.model_identifier
+                )));
+            }
         }
-    }
-
-    /// `fmi2Instantiate` for Co-Simulation, with the GUID from `modelDescription.xml`.
-    /// A NULL result (a GUID mismatch, for instance) is [`Error::Instantiate`] with the
-    /// FMU's own message. `logging_on` enables the FMU's debug logging. FMI 2.0 only
-    /// ([`instantiate_co_simulation`](Self::instantiate_co_simulation) takes both).
-    pub fn instantiate(&self, name: &str, logging_on: bool) -> Result<Instance> {
         Instance::instantiate(
-            Arc::clone(self.fmi2_library("this FMI 2.0 instance")?),
-            name,
-            &self.model_description.guid,
-            &self.resource_uri,
-            logging_on,
-        )
-    }
-
-    /// A Co-Simulation instance of either standard: `fmi2Instantiate`, or
-    /// `fmi3InstantiateCoSimulation` with the instantiation token (no event mode, no
-    /// early return, no intermediate update).
-    pub fn instantiate_co_simulation(&self, name: &str, logging_on: bool) -> Result<CoSimInstance> {
-        let md = &self.model_description;
-        Ok(match &self.library {
-            Loaded::Fmi2(library) => CoSimInstance::Fmi2(Instance::instantiate(
-                Arc::clone(library),
-                name,
-                &md.guid,
-                &self.resource_uri,
-                logging_on,
-            )?),
-            Loaded::Fmi3(library) => CoSimInstance::Fmi3(ffi3::Instance3::instantiate(
-                Arc::clone(library),
-                name,
-                &md.guid,
-                &self.resource_uri,
-                logging_on,
-            )?),
-        })
-    }
-
-    /// `fmi3InstantiateModelExchange` of an FMI 3.0 FMU, as a [`CoSimInstance`]
-    /// (whose [`as_fmi3`](CoSimInstance::as_fmi3) reaches the Model Exchange calls).
-    /// The FMU must declare `<ModelExchange>` with the same `modelIdentifier` as
-    /// `<CoSimulation>` (the binary loaded).
-    pub fn instantiate_model_exchange3(&self, name: &str) -> Result<CoSimInstance> {
-        let md = &self.model_description;
-        let unsupported = |reason: String| Error::Unsupported {
-            fmu: self.path.clone(),
-            reason,
-        };
-        let Loaded::Fmi3(library) = &self.library else {
-            return Err(unsupported("it is not an FMI 3.0 FMU".into()));
-        };
-        let Some(me) = &md.model_exchange else {
-            return Err(unsupported(
-                "the FMU does not declare Model Exchange (no <ModelExchange> element)".into(),
-            ));
-        };
-        if md
-            .co_simulation
-            .as_ref()
-            .map(|cs| cs.model_identifier.as_str())
-            != Some(me.model_identifier.as_str())
-        {
-            return Err(unsupported(format!(
-                "its Model Exchange binary `{}` differs from the Co-Simulation one; only FMUs \
-                 with one binary for both are supported",
-                me.model_identifier
-            )));
-        }
-        Ok(CoSimInstance::Fmi3(
-            ffi3::Instance3::instantiate_model_exchange(
-                Arc::clone(library),
-                name,
-                &md.guid,
-                &self.resource_uri,
-            )?,
-        ))
-    }
-
-    /// `fmi2Instantiate` for Model Exchange. The FMU must declare `<ModelExchange>`
-    /// with the same `modelIdentifier` as `<CoSimulation>` (one binary for both, which
-    /// is the binary loaded); the Model Exchange functions are bound now.
-    pub fn instantiate_model_exchange(&self, name: &str, logging_on: bool) -> Result<Instance> {
-        let md = &self.model_description;
-        let unsupported = |reason: String| Error::Unsupported {
-            fmu: self.path.clone(),
-            reason,
-        };
-        let Some(me) = &md.model_exchange else {
-            return Err(unsupported(
-                "the FMU does not declare Model Exchange (no <ModelExchange> element)".into(),
-            ));
-        };
-        let cs_identifier = md
-            .co_simulation
-            .as_ref()
-            .map(|cs| cs.model_identifier.as_str());
-        if cs_identifier != Some(me.model_identifier.as_str()) {
-            return Err(unsupported(format!(
-                "its Model Exchange binary `{}` differs from the Co-Simulation one; only FMUs \
-                 with one binary for both are supported",
-                me.model_identifier
-            )));
-        }
-        Instance::instantiate_as(
-            Arc::clone(self.fmi2_library("Model Exchange")?),
-            InterfaceType::ModelExchange,
-            name,
-            &md.guid,
-            &self.resource_uri,
+            Arc::clone(&self.library),
+            interface,
+            [name, &md.guid, &self.resource_uri],
             logging_on,
         )
     }
 }
 
-/// A `file:///` URI for an absolute path, percent-encoding everything but unreserved
-/// characters and `/`.
-fn file_uri(path: &Path) -> String {
-    let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_owned());
-    let text = absolute.to_string_lossy().replace('\\', "/");
-    let mut uri = String::from("file://");
-    if !text.starts_with('/') {
-        uri.push('/');
-    }
-    for byte in text.bytes() {
-        if byte.is_ascii_alphanumeric() || b"-._~/".contains(&byte) || byte == b':' {
-            uri.push(byte as char);
-        } else {
-            uri.push_str(&format!("%{byte:02X}"));
+/// The interface an instance is created for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interface {
+    /// Model Exchange: the importer integrates the FMU's equations.
+    ModelExchange,
+    /// Co-Simulation: the FMU steps itself.
+    CoSimulation,
+}
+
+impl Interface {
+    /// `"ModelExchange"` or `"CoSimulation"`, as the XML elements are named.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Interface::ModelExchange => "ModelExchange",
+            Interface::CoSimulation => "CoSimulation",
         }
     }
-    uri
+
+    /// `"Model Exchange"` or `"Co-Simulation"`, for messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            Interface::ModelExchange => "Model Exchange",
+            Interface::CoSimulation => "Co-Simulation",
+        }
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn file_uris_are_percent_encoded() {
-        assert_eq!(
-            file_uri(Path::new("/srv/a b/résources")),
-            "file:///srv/a%20b/r%C3%A9sources"
-        );
-    }
 
     #[test]
     fn status_codes_round_trip() {

@@ -45,26 +45,13 @@ use nalgebra::{Complex, DMatrix};
 
 use crate::did_you_mean;
 use crate::error::{Error, Result};
-use crate::{Causality, Fmu, Instance, ModelDescription, OpenOptions, Value, ValueKind, VarType};
+use crate::{
+    Causality, Experiment, Fmu, Instance, ModelDescription, OpenOptions, Value, ValueKind, VarType,
+    Variability,
+};
 
 /// The interface an FMU was linearized through.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Interface {
-    /// Model Exchange: `A`, `B`, `C` and `D`.
-    ModelExchange,
-    /// Co-Simulation: `D` only.
-    CoSimulation,
-}
-
-impl Interface {
-    /// `"ModelExchange"` or `"CoSimulation"`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Interface::ModelExchange => "ModelExchange",
-            Interface::CoSimulation => "CoSimulation",
-        }
-    }
-}
+pub use crate::Interface;
 
 /// An FMU's linear model at one operating point.
 #[derive(Debug, Clone)]
@@ -184,23 +171,6 @@ fn resolve_settings(
     Ok((settings, applied))
 }
 
-fn set_start(instance: &mut Instance, vr: u32, value: &Value) -> Result<()> {
-    let vr = [vr];
-    match value {
-        Value::Real(v) => instance.set_real(&vr, &[*v]),
-        Value::Integer(v) => instance.set_integer(&vr, &[*v]),
-        Value::Boolean(v) => instance.set_boolean(&vr, &[*v]),
-        Value::String(v) => instance.set_string(&vr, std::slice::from_ref(v)),
-        other => Err(Error::Fmi {
-            instance: instance.name().to_string(),
-            call: "fmi2Set",
-            status: crate::Status::Error,
-            time_ns: None,
-            message: format!("not called: FMI 2.0 has no {} values", other.type_name()),
-        }),
-    }
-}
-
 /// The Jacobian of `unknowns` with respect to `knowns` (value references), one
 /// directional derivative per column.
 fn jacobian(instance: &mut Instance, unknowns: &[u32], knowns: &[u32]) -> Result<DMatrix<f64>> {
@@ -218,33 +188,22 @@ fn jacobian(instance: &mut Instance, unknowns: &[u32], knowns: &[u32]) -> Result
     Ok(m)
 }
 
-/// Eigenvalues by decreasing real part, then decreasing imaginary part.
-/// The initial event iteration of Model Exchange: `update` (one `call`) returns
-/// whether the discrete states need another update and whether the FMU asks to
-/// terminate. More than 1000 updates, or a request to terminate, is the error `fail`
-/// makes.
-fn initial_event_iteration(
-    call: &str,
-    fail: &dyn Fn(String) -> Error,
-    mut update: impl FnMut() -> Result<(bool, bool)>,
-) -> Result<()> {
-    const MAX_UPDATES: usize = 1000;
-    for _ in 0..MAX_UPDATES {
-        let (again, terminate) = update()?;
-        if terminate {
-            return Err(fail(
-                "the FMU asked to terminate during its initial event iteration".to_string(),
-            ));
-        }
-        if !again {
-            return Ok(());
-        }
+/// The initial event iteration of Model Exchange, at most 1000 updates; a request
+/// to terminate, or an iteration that does not settle, is the error `fail` makes.
+fn initial_event_iteration(instance: &mut Instance, fail: &dyn Fn(String) -> Error) -> Result<()> {
+    match instance.iterate_events(1000) {
+        Ok(info) if info.terminate_simulation => Err(fail(
+            "the FMU asked to terminate during its initial event iteration".to_string(),
+        )),
+        Ok(_) => Ok(()),
+        Err(Error::EventIteration { call, updates, .. }) => Err(fail(format!(
+            "the initial event iteration did not settle after {updates} {call} calls"
+        ))),
+        Err(e) => Err(e),
     }
-    Err(fail(format!(
-        "the initial event iteration did not settle after {MAX_UPDATES} {call} calls"
-    )))
 }
 
+/// Eigenvalues by decreasing real part, then decreasing imaginary part.
 fn sorted_eigenvalues(a: &DMatrix<f64>) -> Vec<Complex<f64>> {
     if a.nrows() == 0 || a.iter().any(|v| !v.is_finite()) {
         return Vec::new();
@@ -254,23 +213,40 @@ fn sorted_eigenvalues(a: &DMatrix<f64>) -> Vec<Complex<f64>> {
     values
 }
 
+/// The relative step of the central differences, for an FMI 3.0 FMU without
+/// directional derivatives.
+const DIFFERENCE_STEP: f64 = 1e-6;
+
+/// How the columns of the matrices are taken.
+#[derive(Clone, Copy, PartialEq)]
+enum Columns {
+    /// `GetDirectionalDerivative`, one column per seed.
+    Directional,
+    /// Central differences of the derivatives and outputs.
+    Differences,
+}
+
 /// Linearizes the FMU at `path` at the operating point given by `at`
 /// (`NAME=VALUE`: parameters and inputs by start value, continuous states after
 /// initialization). See the [module documentation](self).
 pub fn linearize(path: &Path, at: &[String], options: &OpenOptions) -> Result<Linearization> {
     let fmu = Fmu::open_with(path, options)?;
-    if fmu.is_fmi3() {
-        return linearize3(path, &fmu, at);
-    }
     let md = fmu.model_description_arc();
+    let fmi3 = md.is_fmi3();
     let fail = |message: String| Error::Linearize {
         fmu: path.to_owned(),
         message,
     };
-    let interface = if md.model_exchange.is_some() {
-        Interface::ModelExchange
-    } else {
-        Interface::CoSimulation
+    let interface = match (&md.model_exchange, fmi3) {
+        (Some(_), _) => Interface::ModelExchange,
+        (None, false) => Interface::CoSimulation,
+        (None, true) => {
+            return Err(fail(format!(
+                "{} is an FMI 3.0 FMU without <ModelExchange>; FMI 3.0 FMUs are linearized \
+                 through Model Exchange only",
+                md.model_name
+            )));
+        }
     };
     let provides = match interface {
         Interface::ModelExchange => md
@@ -282,187 +258,50 @@ pub fn linearize(path: &Path, at: &[String], options: &OpenOptions) -> Result<Li
             .as_ref()
             .is_some_and(|cs| cs.provides_directional_derivative),
     };
-    if !provides {
-        let element = match interface {
-            Interface::ModelExchange => "<ModelExchange>",
-            Interface::CoSimulation => "<CoSimulation>",
-        };
-        return Err(fail(format!(
-            "{} does not declare providesDirectionalDerivative=\"true\" in {element}, so it \
-             has no fmi2GetDirectionalDerivative to linearize with",
-            md.model_name
-        )));
-    }
+    // FMI 3.0 falls back to central differences; FMI 2.0 needs the derivatives.
+    let columns = match (provides, fmi3) {
+        (true, _) => Columns::Directional,
+        (false, true) => Columns::Differences,
+        (false, false) => {
+            return Err(fail(format!(
+                "{} does not declare providesDirectionalDerivative=\"true\" in <{}>, so it \
+                 has no fmi2GetDirectionalDerivative to linearize with",
+                md.model_name,
+                interface.as_str()
+            )));
+        }
+    };
+    let model_exchange = interface == Interface::ModelExchange;
 
     // States in the order of <Derivatives>; they are only meaningful for ME.
-    let (derivative_indices, state_indices): (Vec<usize>, Vec<usize>) =
-        if interface == Interface::ModelExchange {
-            md.derivatives
-                .iter()
-                .filter_map(|u| Some((u.variable, md.variables[u.variable].derivative?)))
-                .unzip()
-        } else {
-            (Vec::new(), Vec::new())
-        };
+    let (derivative_indices, state_indices): (Vec<usize>, Vec<usize>) = if model_exchange {
+        md.derivatives
+            .iter()
+            .filter_map(|u| Some((u.variable, md.variables[u.variable].derivative?)))
+            .unzip()
+    } else {
+        (Vec::new(), Vec::new())
+    };
     let (settings, operating_point) = resolve_settings(&md, &state_indices, at)?;
-
-    let reals = |indices: &[usize]| -> Vec<u32> {
-        indices
-            .iter()
-            .map(|&i| md.variables[i].value_reference)
-            .collect()
-    };
-    let names = |indices: &[usize]| -> Vec<String> {
-        indices
-            .iter()
-            .map(|&i| md.variables[i].name.clone())
-            .collect()
-    };
-    let input_indices: Vec<usize> = md
-        .variables
-        .iter()
-        .enumerate()
-        .filter(|(_, v)| v.causality == Causality::Input && v.var_type == VarType::Real)
-        .map(|(i, _)| i)
-        .collect();
-    let output_indices: Vec<usize> = md
-        .outputs
-        .iter()
-        .map(|u| u.variable)
-        .filter(|&i| md.variables[i].var_type == VarType::Real)
-        .collect();
-
-    let mut instance = match interface {
-        Interface::ModelExchange => fmu.instantiate_model_exchange("linearize", false)?,
-        Interface::CoSimulation => fmu.instantiate("linearize", false)?,
-    };
-    let start = md
-        .default_experiment
-        .and_then(|d| d.start_time)
-        .unwrap_or(0.0);
-    instance.setup_experiment(start, None)?;
-    for setting in &settings {
-        if let Setting::Start(vr, value) = setting {
-            set_start(&mut instance, *vr, value)?;
-        }
-    }
-    instance.enter_initialization_mode()?;
-    instance.exit_initialization_mode()?;
-
-    let nx = state_indices.len();
-    let mut state_values = vec![0.0; nx];
-    let mut notes = Vec::new();
-    if interface == Interface::ModelExchange {
-        initial_event_iteration("fmi2NewDiscreteStates", &fail, || {
-            let info = instance.new_discrete_states()?;
-            Ok((info.new_discrete_states_needed, info.terminate_simulation))
-        })?;
-        instance.enter_continuous_time_mode()?;
-        instance.get_continuous_states(&mut state_values)?;
-        let mut changed = false;
-        for setting in &settings {
-            if let Setting::State(position, x) = setting {
-                state_values[*position] = *x;
-                changed = true;
-            }
-        }
-        if changed {
-            instance.set_continuous_states(&state_values)?;
-        }
-        if nx == 0 {
-            notes.push("the FMU declares no continuous states: A, B and C are empty".to_string());
-        }
-    } else {
-        notes.push(
-            "Co-Simulation only: the FMU exposes no continuous states, so only D (outputs with \
-             respect to inputs) is computed, at the point right after initialization"
-                .to_string(),
-        );
-    }
-    let mut input_values = vec![0.0; input_indices.len()];
-    instance.get_real(&reals(&input_indices), &mut input_values)?;
-
-    let derivative_vrs = reals(&derivative_indices);
-    let state_vrs = reals(&state_indices);
-    let input_vrs = reals(&input_indices);
-    let output_vrs = reals(&output_indices);
-    let (a, b, c) = if interface == Interface::ModelExchange {
-        (
-            Some(jacobian(&mut instance, &derivative_vrs, &state_vrs)?),
-            Some(jacobian(&mut instance, &derivative_vrs, &input_vrs)?),
-            Some(jacobian(&mut instance, &output_vrs, &state_vrs)?),
-        )
-    } else {
-        (None, None, None)
-    };
-    let d = jacobian(&mut instance, &output_vrs, &input_vrs)?;
-    instance.terminate()?;
-    let eigenvalues = a.as_ref().map(sorted_eigenvalues).unwrap_or_default();
-
-    Ok(Linearization {
-        fmu: path.to_owned(),
-        model_name: md.model_name.clone(),
-        interface,
-        operating_point,
-        states: names(&state_indices),
-        derivatives: names(&derivative_indices),
-        inputs: names(&input_indices),
-        outputs: names(&output_indices),
-        state_values,
-        input_values,
-        a,
-        b,
-        c,
-        d,
-        eigenvalues,
-        notes,
-    })
-}
-
-/// The relative step of the central differences of FMI 3.0 linearization.
-const DIFFERENCE_STEP: f64 = 1e-6;
-
-/// [`linearize`] for an FMI 3.0 FMU, through Model Exchange (see the module
-/// documentation).
-fn linearize3(path: &Path, fmu: &Fmu, at: &[String]) -> Result<Linearization> {
-    let md = fmu.model_description_arc();
-    let fail = |message: String| Error::Linearize {
-        fmu: path.to_owned(),
-        message,
-    };
-    let Some(me) = &md.model_exchange else {
-        return Err(fail(format!(
-            "{} is an FMI 3.0 FMU without <ModelExchange>; FMI 3.0 FMUs are linearized \
-             through Model Exchange only",
-            md.model_name
-        )));
-    };
-    let directional = me.provides_directional_derivative;
-    let float64 = |i: usize| {
+    let scalar_float = |i: usize| {
         let v = &md.variables[i];
         v.var_type.kind() == ValueKind::Float64 && !v.is_array()
     };
-    let (derivative_indices, state_indices): (Vec<usize>, Vec<usize>) = md
-        .derivatives
-        .iter()
-        .filter_map(|u| Some((u.variable, md.variables[u.variable].derivative?)))
-        .unzip();
-    let (settings, operating_point) = resolve_settings(&md, &state_indices, at)?;
-    // Continuous inputs: a discrete one can be set only at events, not in the
-    // continuous-time mode the columns are taken in.
+    // FMI 3.0: continuous inputs only, since a discrete one can be set only at events,
+    // not in the continuous-time mode the columns are taken in.
     let input_indices: Vec<usize> = (0..md.variables.len())
         .filter(|&i| {
             let v = &md.variables[i];
             v.causality == Causality::Input
-                && v.variability == crate::Variability::Continuous
-                && float64(i)
+                && scalar_float(i)
+                && (!fmi3 || v.variability == Variability::Continuous)
         })
         .collect();
     let output_indices: Vec<usize> = md
         .outputs
         .iter()
         .map(|u| u.variable)
-        .filter(|&i| float64(i))
+        .filter(|&i| scalar_float(i))
         .collect();
     let vrs = |indices: &[usize]| -> Vec<u32> {
         indices
@@ -477,7 +316,15 @@ fn linearize3(path: &Path, fmu: &Fmu, at: &[String]) -> Result<Linearization> {
             .collect()
     };
 
-    let mut any = fmu.instantiate_model_exchange3("linearize")?;
+    let mut instance = fmu.instantiate("linearize", interface, false)?;
+    let start = md
+        .default_experiment
+        .and_then(|d| d.start_time)
+        .unwrap_or(0.0);
+    instance.set_up_experiment(Experiment {
+        start,
+        ..Experiment::default()
+    })?;
     for setting in &settings {
         if let Setting::Start(vr, value) = setting {
             let kind = md
@@ -485,34 +332,38 @@ fn linearize3(path: &Path, fmu: &Fmu, at: &[String]) -> Result<Linearization> {
                 .iter()
                 .find(|v| v.value_reference == *vr)
                 .map_or(ValueKind::Float64, |v| v.var_type.kind());
-            any.set_value(*vr, kind, value)?;
+            instance.set_value(*vr, kind, value)?;
         }
     }
-    let Some(instance) = any.as_fmi3() else {
-        return Err(fail("not an FMI 3.0 instance".to_string()));
-    };
-    let start = md
-        .default_experiment
-        .and_then(|d| d.start_time)
-        .unwrap_or(0.0);
-    instance.enter_initialization_mode(start, None)?;
+    instance.enter_initialization_mode()?;
     instance.exit_initialization_mode()?;
-    initial_event_iteration("fmi3UpdateDiscreteStates", &fail, || {
-        instance.update_discrete_states()
-    })?;
-    instance.enter_continuous_time_mode()?;
+
     let nx = state_indices.len();
     let mut x = vec![0.0; nx];
-    instance.get_continuous_states(&mut x)?;
-    let mut changed = false;
-    for setting in &settings {
-        if let Setting::State(position, value) = setting {
-            x[*position] = *value;
-            changed = true;
+    let mut notes = Vec::new();
+    if model_exchange {
+        initial_event_iteration(&mut instance, &fail)?;
+        instance.enter_continuous_time_mode()?;
+        instance.get_continuous_states(&mut x)?;
+        let mut changed = false;
+        for setting in &settings {
+            if let Setting::State(position, value) = setting {
+                x[*position] = *value;
+                changed = true;
+            }
         }
-    }
-    if changed {
-        instance.set_continuous_states(&x)?;
+        if changed {
+            instance.set_continuous_states(&x)?;
+        }
+        if nx == 0 {
+            notes.push("the FMU declares no continuous states: A, B and C are empty".to_string());
+        }
+    } else {
+        notes.push(
+            "Co-Simulation only: the FMU exposes no continuous states, so only D (outputs with \
+             respect to inputs) is computed, at the point right after initialization"
+                .to_string(),
+        );
     }
     let (derivative_vrs, state_vrs, input_vrs, output_vrs) = (
         vrs(&derivative_indices),
@@ -523,89 +374,40 @@ fn linearize3(path: &Path, fmu: &Fmu, at: &[String]) -> Result<Linearization> {
     let mut u = vec![0.0; input_vrs.len()];
     instance.get_float64(&input_vrs, &mut u)?;
 
-    let mut notes = Vec::new();
-    if nx == 0 {
-        notes.push("the FMU declares no continuous states: A, B and C are empty".to_string());
-    }
-    let (a, b, c, d) = if directional {
-        let mut jacobian3 = |unknowns: &[u32], knowns: &[u32]| -> Result<DMatrix<f64>> {
-            let mut m = DMatrix::zeros(unknowns.len(), knowns.len());
-            let mut column = vec![0.0; unknowns.len()];
-            for (j, &known) in knowns.iter().enumerate() {
-                if unknowns.is_empty() {
-                    break;
-                }
-                instance.get_directional_derivative(unknowns, &[known], &[1.0], &mut column)?;
-                for (i, &v) in column.iter().enumerate() {
-                    m[(i, j)] = v;
-                }
-            }
-            Ok(m)
-        };
-        (
-            jacobian3(&derivative_vrs, &state_vrs)?,
-            jacobian3(&derivative_vrs, &input_vrs)?,
-            jacobian3(&output_vrs, &state_vrs)?,
-            jacobian3(&output_vrs, &input_vrs)?,
-        )
-    } else {
-        notes.push(format!(
-            "the FMU declares no directional derivatives: A, B, C and D are central \
-             differences with the step {DIFFERENCE_STEP:e} max(1, |value|)"
-        ));
-        // Column j of [A; C] (or [B; D]): (f(v + h e_j) - f(v - h e_j)) / 2h, with
-        // f = (derivatives, outputs).
-        let response =
-            |instance: &mut crate::Instance3, dx: &mut [f64], y: &mut [f64]| -> Result<()> {
-                instance.get_continuous_state_derivatives(dx)?;
-                instance.get_float64(&output_vrs, y)
-            };
-        let (mut a, mut c) = (DMatrix::zeros(nx, nx), DMatrix::zeros(output_vrs.len(), nx));
-        let (mut b, mut d) = (
-            DMatrix::zeros(nx, input_vrs.len()),
-            DMatrix::zeros(output_vrs.len(), input_vrs.len()),
-        );
-        let (mut dx_plus, mut dx_minus) = (vec![0.0; nx], vec![0.0; nx]);
-        let (mut y_plus, mut y_minus) = (vec![0.0; output_vrs.len()], vec![0.0; output_vrs.len()]);
-        for j in 0..nx {
-            let h = DIFFERENCE_STEP * x[j].abs().max(1.0);
-            let mut moved = x.clone();
-            moved[j] = x[j] + h;
-            instance.set_continuous_states(&moved)?;
-            response(instance, &mut dx_plus, &mut y_plus)?;
-            moved[j] = x[j] - h;
-            instance.set_continuous_states(&moved)?;
-            response(instance, &mut dx_minus, &mut y_minus)?;
-            instance.set_continuous_states(&x)?;
-            for i in 0..nx {
-                a[(i, j)] = (dx_plus[i] - dx_minus[i]) / (2.0 * h);
-            }
-            for i in 0..output_vrs.len() {
-                c[(i, j)] = (y_plus[i] - y_minus[i]) / (2.0 * h);
-            }
+    let (a, b, c, d) = match columns {
+        Columns::Directional => (
+            jacobian(&mut instance, &derivative_vrs, &state_vrs)?,
+            jacobian(&mut instance, &derivative_vrs, &input_vrs)?,
+            jacobian(&mut instance, &output_vrs, &state_vrs)?,
+            jacobian(&mut instance, &output_vrs, &input_vrs)?,
+        ),
+        Columns::Differences => {
+            notes.push(format!(
+                "the FMU declares no directional derivatives: A, B, C and D are central \
+                 differences with the step {DIFFERENCE_STEP:e} max(1, |value|)"
+            ));
+            let (a, c) = differences(&mut instance, &output_vrs, nx, &x, Known::States)?;
+            let (b, d) = differences(
+                &mut instance,
+                &output_vrs,
+                nx,
+                &u,
+                Known::Inputs(&input_vrs),
+            )?;
+            (a, b, c, d)
         }
-        for (j, &vr) in input_vrs.iter().enumerate() {
-            let h = DIFFERENCE_STEP * u[j].abs().max(1.0);
-            instance.set_float64(&[vr], &[u[j] + h])?;
-            response(instance, &mut dx_plus, &mut y_plus)?;
-            instance.set_float64(&[vr], &[u[j] - h])?;
-            response(instance, &mut dx_minus, &mut y_minus)?;
-            instance.set_float64(&[vr], &[u[j]])?;
-            for i in 0..nx {
-                b[(i, j)] = (dx_plus[i] - dx_minus[i]) / (2.0 * h);
-            }
-            for i in 0..output_vrs.len() {
-                d[(i, j)] = (y_plus[i] - y_minus[i]) / (2.0 * h);
-            }
-        }
-        (a, b, c, d)
     };
     instance.terminate()?;
-    let eigenvalues = sorted_eigenvalues(&a);
+    let (a, b, c) = if model_exchange {
+        (Some(a), Some(b), Some(c))
+    } else {
+        (None, None, None)
+    };
+    let eigenvalues = a.as_ref().map(sorted_eigenvalues).unwrap_or_default();
     Ok(Linearization {
         fmu: path.to_owned(),
         model_name: md.model_name.clone(),
-        interface: Interface::ModelExchange,
+        interface,
         operating_point,
         states: names(&state_indices),
         derivatives: names(&derivative_indices),
@@ -613,13 +415,65 @@ fn linearize3(path: &Path, fmu: &Fmu, at: &[String]) -> Result<Linearization> {
         outputs: names(&output_indices),
         state_values: x,
         input_values: u,
-        a: Some(a),
-        b: Some(b),
-        c: Some(c),
+        a,
+        b,
+        c,
         d,
         eigenvalues,
         notes,
     })
+}
+
+/// What central differences move: the continuous states, or the inputs (by value
+/// reference).
+enum Known<'a> {
+    States,
+    Inputs(&'a [u32]),
+}
+
+/// The columns of `[A; C]` (or `[B; D]`) as central differences: column `j` is
+/// `(f(v + h e_j) - f(v - h e_j)) / 2h`, with `f = (derivatives, outputs)`,
+/// `h = DIFFERENCE_STEP max(1, |v_j|)`, and `v` (`values`, the states or the inputs)
+/// put back afterwards.
+fn differences(
+    instance: &mut Instance,
+    output_vrs: &[u32],
+    nx: usize,
+    values: &[f64],
+    known: Known,
+) -> Result<(DMatrix<f64>, DMatrix<f64>)> {
+    let ny = output_vrs.len();
+    let (mut upper, mut lower) = (
+        DMatrix::zeros(nx, values.len()),
+        DMatrix::zeros(ny, values.len()),
+    );
+    let (mut dx_plus, mut dx_minus) = (vec![0.0; nx], vec![0.0; nx]);
+    let (mut y_plus, mut y_minus) = (vec![0.0; ny], vec![0.0; ny]);
+    let mut moved = values.to_vec();
+    let set = |instance: &mut Instance, j: usize, v: &[f64]| match known {
+        Known::States => instance.set_continuous_states(v),
+        Known::Inputs(vrs) => instance.set_float64(&vrs[j..=j], &v[j..=j]),
+    };
+    for j in 0..values.len() {
+        let h = DIFFERENCE_STEP * values[j].abs().max(1.0);
+        moved[j] = values[j] + h;
+        set(instance, j, &moved)?;
+        instance.get_derivatives(&mut dx_plus)?;
+        instance.get_float64(output_vrs, &mut y_plus)?;
+        moved[j] = values[j] - h;
+        set(instance, j, &moved)?;
+        instance.get_derivatives(&mut dx_minus)?;
+        instance.get_float64(output_vrs, &mut y_minus)?;
+        moved[j] = values[j];
+        set(instance, j, &moved)?;
+        for i in 0..nx {
+            upper[(i, j)] = (dx_plus[i] - dx_minus[i]) / (2.0 * h);
+        }
+        for i in 0..ny {
+            lower[(i, j)] = (y_plus[i] - y_minus[i]) / (2.0 * h);
+        }
+    }
+    Ok((upper, lower))
 }
 
 /// A number for the table: up to 6 decimals without trailing zeros, or scientific
@@ -701,10 +555,7 @@ impl Linearization {
     /// The report `cosim linearize` prints.
     pub fn text(&self) -> String {
         let mut out = String::new();
-        let via = match self.interface {
-            Interface::ModelExchange => "Model Exchange",
-            Interface::CoSimulation => "Co-Simulation",
-        };
+        let via = self.interface.name();
         let _ = writeln!(
             out,
             "{} ({}), linearized through {via}",

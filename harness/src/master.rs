@@ -1,7 +1,7 @@
 //! The fixed-step master algorithm.
 //!
 //! Roles are separate, as in libcosim: the *slaves* are the FMU instances
-//! ([`CoSimInstance`]s, of either standard), the *algorithm* is [`Simulation`]
+//! ([`Instance`]s, of either standard), the *algorithm* is [`Simulation`]
 //! (exchange order and time grid), and recording is done by [`Observer`]s passed in
 //! from outside.
 //!
@@ -42,8 +42,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use crate::error::{Error, Result};
 use crate::import::model_description::MAX_ARRAY_ELEMENTS_IN_TOTAL;
 use crate::import::{
-    Causality, CoSimInstance, Dimension, Fmu, LogMessage, ModelDescription, ScalarVariable, Status,
-    StepResult, Value, ValueKind, VarType, Variability,
+    Causality, Dimension, Experiment, Fmu, Instance, Interface, LogMessage, ModelDescription,
+    Status, StepResult, Value, ValueKind, VarType, Variability, Variable,
 };
 use crate::observer::{
     EndReason, InstanceSetup, LogEntry, Observer, Point, RecordedConnection, Role, RunEnd,
@@ -124,7 +124,7 @@ fn source_description(source: &CheckedSource) -> ModelDescription {
         .columns
         .iter()
         .enumerate()
-        .map(|(i, spec)| ScalarVariable {
+        .map(|(i, spec)| Variable {
             name: source.header.columns[spec.column].clone(),
             value_reference: i as u32,
             description: Some(format!(
@@ -228,7 +228,7 @@ enum Phase {
 #[derive(Debug, Clone, Copy)]
 struct Exchange {
     kind: ValueKind,
-    /// Whether the variables are arrays (exchanged through [`CoSimInstance::get_value`]).
+    /// Whether the variables are arrays (exchanged through [`Instance::get_value`]).
     array: bool,
     from: usize,
     from_vr: u32,
@@ -323,7 +323,7 @@ pub struct Simulation {
     cuts: u64,
     /// The live instances, parallel to `slaves` once running (declared first, so
     /// they are freed first).
-    instances: Vec<CoSimInstance>,
+    instances: Vec<Instance>,
     slaves: Vec<Slave>,
     exchanges: Vec<ExchangeGroup>,
     values: Vec<Vec<Value>>,
@@ -376,7 +376,7 @@ fn default_value(kind: ValueKind, elements: Option<usize>) -> Value {
 
 /// Sets typed start values, batched by type (the FMI 3.0-only types and arrays one
 /// at a time).
-fn set_values(instance: &mut CoSimInstance, values: &[(u32, ValueKind, &Value)]) -> Result<()> {
+fn set_values(instance: &mut Instance, values: &[(u32, ValueKind, &Value)]) -> Result<()> {
     let mut reals = (Vec::new(), Vec::new());
     let mut integers = (Vec::new(), Vec::new());
     let mut booleans = (Vec::new(), Vec::new());
@@ -402,8 +402,8 @@ fn set_values(instance: &mut CoSimInstance, values: &[(u32, ValueKind, &Value)])
             other => instance.set_value(vr, kind, other)?,
         }
     }
-    instance.set_real(&reals.0, &reals.1)?;
-    instance.set_integer(&integers.0, &integers.1)?;
+    instance.set_float64(&reals.0, &reals.1)?;
+    instance.set_int32(&integers.0, &integers.1)?;
     instance.set_boolean(&booleans.0, &booleans.1)?;
     Ok(instance.set_string(&strings.0, &strings.1)?)
 }
@@ -412,7 +412,7 @@ fn set_values(instance: &mut CoSimInstance, values: &[(u32, ValueKind, &Value)])
 /// instance: the start values, then what the signal sources give at the start time
 /// (`fed`), so that initialization sees the inputs the first step will.
 fn prepare(
-    instance: &mut CoSimInstance,
+    instance: &mut Instance,
     slave: &Slave,
     fed: &[(u32, ValueKind, &Value)],
     start: f64,
@@ -421,7 +421,11 @@ fn prepare(
     if slave.debug_logging {
         instance.set_debug_logging(true)?;
     }
-    instance.set_up_experiment(start, stop)?;
+    instance.set_up_experiment(Experiment {
+        start,
+        stop: Some(stop),
+        tolerance: None,
+    })?;
     let mut values: Vec<(u32, ValueKind, &Value)> = slave
         .start_values
         .iter()
@@ -429,7 +433,7 @@ fn prepare(
         .collect();
     values.extend_from_slice(fed);
     set_values(instance, &values)?;
-    Ok(instance.enter_initialization_mode(start, stop)?)
+    Ok(instance.enter_initialization_mode()?)
 }
 
 impl Simulation {
@@ -807,9 +811,11 @@ impl Simulation {
         for (i, slave) in self.slaves.iter().enumerate() {
             // After a reset the instances are there already.
             if self.instances.len() == i {
-                let instance = slave
-                    .fmu
-                    .instantiate_co_simulation(&slave.name, slave.debug_logging)?;
+                let instance = slave.fmu.instantiate(
+                    &slave.name,
+                    Interface::CoSimulation,
+                    slave.debug_logging,
+                )?;
                 self.instances.push(instance);
             }
             let fed: Vec<(u32, ValueKind, &Value)> = self
@@ -1003,7 +1009,7 @@ impl Simulation {
     /// not.
     #[inline]
     fn forward_logs(&mut self, observers: &mut [&mut dyn Observer], time_ns: i64) -> Result<()> {
-        if self.instances.iter().any(CoSimInstance::has_log) {
+        if self.instances.iter().any(Instance::has_log) {
             self.forward_waiting_logs(observers, time_ns)
         } else {
             Ok(())
@@ -1155,12 +1161,7 @@ impl Simulation {
             .zip(&mut self.instances)
             .zip(&mut self.values)
         {
-            // One match per instance, not per call: the batches are read by code
-            // made for that standard's instance.
-            match instance {
-                CoSimInstance::Fmi2(i) => read_batches(i, slave, record, time_ns)?,
-                CoSimInstance::Fmi3(i) => read_batches(i, slave, record, time_ns)?,
-            }
+            read_batches(instance, slave, record, time_ns)?;
             let r = &slave.reads;
             for &(vr, kind, slot) in &r.others {
                 instance.get_value(vr, kind, &mut record[slot])?;
@@ -1427,16 +1428,16 @@ impl Simulation {
 /// as the standard leaves it.
 #[inline]
 fn batched_exchange(
-    instances: &mut [CoSimInstance],
+    instances: &mut [Instance],
     values: &mut [Vec<Value>],
     g: &mut ExchangeGroup,
 ) -> Result<bool> {
     let (from, to) = (g.connections[0].from, g.connections[0].to);
-    instances[from].get_real(&g.from_vrs, &mut g.buffer)?;
+    instances[from].get_float64(&g.from_vrs, &mut g.buffer)?;
     if !g.buffer.iter().all(|v| v.is_finite()) {
         return Ok(false);
     }
-    instances[to].set_real(&g.to_vrs, &g.buffer)?;
+    instances[to].set_float64(&g.to_vrs, &g.buffer)?;
     for (e, &v) in g.connections.iter().zip(&g.buffer) {
         put_real(&mut values[from][e.from_slot], v);
         put_real(&mut values[to][e.to_slot], v);
@@ -1484,14 +1485,14 @@ fn ended_by_fmu(
 /// Reads the batched outputs of one instance (scalar Float64/Real, Int32/Integer,
 /// Boolean, String) into its record, refusing a value that is not finite.
 #[inline]
-fn read_batches<I: ScalarBatches>(
-    instance: &mut I,
+fn read_batches(
+    instance: &mut Instance,
     slave: &mut Slave,
     record: &mut [Value],
     time_ns: i64,
 ) -> Result<()> {
     let r = &mut slave.reads;
-    instance.reals(&r.reals.vrs, &mut r.reals.buffer)?;
+    instance.get_float64(&r.reals.vrs, &mut r.reals.buffer)?;
     for (&slot, &v) in r.reals.slots.iter().zip(&r.reals.buffer) {
         if !v.is_finite() {
             return Err(Error::NonFinite {
@@ -1503,21 +1504,21 @@ fn read_batches<I: ScalarBatches>(
         }
         put_real(&mut record[slot], v);
     }
-    instance.integers(&r.integers.vrs, &mut r.integers.buffer)?;
+    instance.get_int32(&r.integers.vrs, &mut r.integers.buffer)?;
     for (&slot, &v) in r.integers.slots.iter().zip(&r.integers.buffer) {
         match &mut record[slot] {
             Value::Integer(x) => *x = v,
             other => *other = Value::Integer(v),
         }
     }
-    instance.booleans(&r.booleans.vrs, &mut r.booleans.buffer)?;
+    instance.get_boolean(&r.booleans.vrs, &mut r.booleans.buffer)?;
     for (&slot, &v) in r.booleans.slots.iter().zip(&r.booleans.buffer) {
         match &mut record[slot] {
             Value::Boolean(x) => *x = v,
             other => *other = Value::Boolean(v),
         }
     }
-    instance.strings(&r.strings.vrs, &mut r.strings.buffer)?;
+    instance.get_string(&r.strings.vrs, &mut r.strings.buffer)?;
     for (&slot, v) in r.strings.slots.iter().zip(&r.strings.buffer) {
         record[slot] = Value::String(v.clone());
     }
@@ -1535,56 +1536,10 @@ fn put_real(slot: &mut Value, v: f64) {
     }
 }
 
-/// The getters of the four batched kinds, for [`read_batches`], by standard.
-trait ScalarBatches {
-    fn reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<()>;
-    fn integers(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<()>;
-    fn booleans(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<()>;
-    fn strings(&mut self, vrs: &[u32], out: &mut [String]) -> Result<()>;
-}
-
-impl ScalarBatches for crate::import::Instance {
-    #[inline]
-    fn reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<()> {
-        Ok(self.get_real(vrs, out)?)
-    }
-    #[inline]
-    fn integers(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<()> {
-        Ok(self.get_integer(vrs, out)?)
-    }
-    #[inline]
-    fn booleans(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<()> {
-        Ok(self.get_boolean(vrs, out)?)
-    }
-    #[inline]
-    fn strings(&mut self, vrs: &[u32], out: &mut [String]) -> Result<()> {
-        Ok(self.get_string(vrs, out)?)
-    }
-}
-
-impl ScalarBatches for crate::import::Instance3 {
-    #[inline]
-    fn reals(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<()> {
-        Ok(self.get_float64(vrs, out)?)
-    }
-    #[inline]
-    fn integers(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<()> {
-        Ok(self.get_int32(vrs, out)?)
-    }
-    #[inline]
-    fn booleans(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<()> {
-        Ok(self.get_boolean(vrs, out)?)
-    }
-    #[inline]
-    fn strings(&mut self, vrs: &[u32], out: &mut [String]) -> Result<()> {
-        Ok(self.get_string(vrs, out)?)
-    }
-}
-
 /// Refuses a float value (or array element) that is not finite.
 #[inline]
 fn check_finite(
-    instance: &CoSimInstance,
+    instance: &Instance,
     names: &[String],
     slot: usize,
     value: &Value,
@@ -1610,7 +1565,7 @@ fn check_finite(
 
 /// Reads the source of a connection into the record without setting its target.
 fn read_source(
-    instances: &mut [CoSimInstance],
+    instances: &mut [Instance],
     slaves: &[Slave],
     values: &mut [Vec<Value>],
     e: &Exchange,
@@ -1622,13 +1577,7 @@ fn read_source(
 /// The error for an output that is not a finite number.
 #[cold]
 #[inline(never)]
-fn non_finite(
-    source: &CoSimInstance,
-    slave: &Slave,
-    slot: usize,
-    value: f64,
-    time_ns: i64,
-) -> Error {
+fn non_finite(source: &Instance, slave: &Slave, slot: usize, value: f64, time_ns: i64) -> Error {
     Error::NonFinite {
         instance: source.name().to_string(),
         variable: slave.names[slot].clone(),
@@ -1639,7 +1588,7 @@ fn non_finite(
 
 /// Reads a connection's source output, checked, into its record slot.
 fn read_output(
-    source: &mut CoSimInstance,
+    source: &mut Instance,
     slave: &Slave,
     values: &mut [Vec<Value>],
     e: &Exchange,
@@ -1649,7 +1598,7 @@ fn read_output(
     let value = match (e.kind, e.array) {
         (ValueKind::Float64, false) => {
             let mut v = [0.0];
-            source.get_real(&vr, &mut v)?;
+            source.get_float64(&vr, &mut v)?;
             if !v[0].is_finite() {
                 return Err(non_finite(source, slave, e.from_slot, v[0], time_ns));
             }
@@ -1657,7 +1606,7 @@ fn read_output(
         }
         (ValueKind::Int32, false) => {
             let mut v = [0];
-            source.get_integer(&vr, &mut v)?;
+            source.get_int32(&vr, &mut v)?;
             Value::Integer(v[0])
         }
         (ValueKind::Boolean, false) => {
@@ -1685,7 +1634,7 @@ fn read_output(
 /// Sets one value on `target`: scalars of the four FMI 2.0 kinds through their own
 /// setter, everything else (the FMI 3.0 types, arrays) through `set_value`.
 fn set_one(
-    target: &mut CoSimInstance,
+    target: &mut Instance,
     vr: u32,
     kind: ValueKind,
     array: bool,
@@ -1693,8 +1642,8 @@ fn set_one(
 ) -> Result<()> {
     let vrs = [vr];
     Ok(match value {
-        Value::Real(v) if !array => target.set_real(&vrs, &[*v]),
-        Value::Integer(v) if !array => target.set_integer(&vrs, &[*v]),
+        Value::Real(v) if !array => target.set_float64(&vrs, &[*v]),
+        Value::Integer(v) if !array => target.set_int32(&vrs, &[*v]),
         Value::Boolean(v) if !array => target.set_boolean(&vrs, &[*v]),
         Value::String(v) if !array => target.set_string(&vrs, std::slice::from_ref(v)),
         other => target.set_value(vr, kind, other),
@@ -1703,7 +1652,7 @@ fn set_one(
 
 /// One connection of a type that is not batched: get, check, set, record.
 fn exchange_one(
-    instances: &mut [CoSimInstance],
+    instances: &mut [Instance],
     slaves: &[Slave],
     values: &mut [Vec<Value>],
     e: &Exchange,

@@ -60,7 +60,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::import::{
-    Causality, ModelDescription, ScalarVariable, Value, ValueKind, VarType, Variability,
+    Causality, ModelDescription, Value, ValueKind, VarType, Variability, Variable,
 };
 use crate::signals::{ColumnSpec, Interpolation, SignalHeader};
 use crate::time::{self, TimeError};
@@ -516,7 +516,7 @@ impl Scenario {
     pub fn add_input_file(&mut self, path: &Path, md: &ModelDescription) -> Result<()> {
         let instance = self.fmus.keys().next().cloned().unwrap_or_default();
         let header = SignalHeader::read(path)?;
-        let settable = |v: &&ScalarVariable| {
+        let settable = |v: &&Variable| {
             v.causality == Causality::Input
                 || (v.causality == Causality::Parameter && v.variability == Variability::Tunable)
         };
@@ -1179,7 +1179,7 @@ fn integer_words(t: VarType) -> &'static str {
 }
 
 /// A `--set` value: one scalar, or an array's elements separated by spaces.
-fn parse_text(var: &ScalarVariable, text: &str) -> Option<Value> {
+fn parse_text(var: &Variable, text: &str) -> Option<Value> {
     if var.is_array() {
         let items = text
             .split_whitespace()
@@ -1203,7 +1203,7 @@ fn describe_toml(value: &toml::Value) -> String {
 
 /// A scenario start value for `var`: a TOML array of elements for an array
 /// variable, else one scalar.
-fn typed_toml_value(value: &toml::Value, var: &ScalarVariable) -> Option<Value> {
+fn typed_toml_value(value: &toml::Value, var: &Variable) -> Option<Value> {
     match (var.is_array(), value) {
         (true, toml::Value::Array(items)) => Some(Value::Array(
             items
@@ -1289,7 +1289,7 @@ fn find_settable<'m>(
     instance: &str,
     variable: &str,
     item: &str,
-) -> Result<(usize, &'m crate::import::ScalarVariable)> {
+) -> Result<(usize, &'m crate::import::Variable)> {
     let (index, var) = model.variable(variable).ok_or_else(|| {
         let settable = model
             .variables

@@ -516,7 +516,7 @@ fn fmi3_fmus_without_co_simulation_or_with_clocks_are_refused_with_the_reason() 
     });
     let fmu = Fmu::open(&wrong_token).unwrap();
     let e = fmu
-        .instantiate_co_simulation("t", false)
+        .instantiate("t", harness::import::Interface::CoSimulation, false)
         .unwrap_err()
         .to_string();
     assert!(e.contains("fmi3InstantiateCoSimulation failed"), "{e}");

@@ -13,13 +13,13 @@ use std::collections::{HashMap, HashSet};
 
 use super::{
     Attrs, CoSimulation, Dimension, Failure, Initial, ModelDescription, ModelExchange, Parsed,
-    Parser, ScalarVariable, Unknown, Value, ValueKind, VarType, Variability,
+    Parser, Unknown, Value, ValueKind, VarType, Variability, Variable,
 };
 use ::fmi3::schema::VarType as T3;
 
 /// An FMI 3.0 variable element whose children (`<Dimension>`, `<Start>`) are still
 /// being read.
-pub(super) struct Pending3<'a> {
+pub(super) struct PendingFmi3<'a> {
     attrs: Attrs<'a>,
     var_type: T3,
     /// `(start, valueReference, at)` of each `<Dimension>` (`at`: its byte offset).
@@ -40,7 +40,7 @@ pub(super) enum StructureList {
 }
 
 /// A `<ModelStructure>` entry before its value references are resolved.
-pub(super) struct RawUnknown3 {
+pub(super) struct RawUnknownFmi3 {
     list: StructureList,
     value_reference: u32,
     dependencies: Option<Vec<u32>>,
@@ -54,7 +54,7 @@ fn type_names() -> String {
 }
 
 impl<'a> Parser<'a> {
-    pub(super) fn open3(&mut self, parent: &str, attrs: Attrs<'a>) -> Parsed<()> {
+    pub(super) fn open_fmi3(&mut self, parent: &str, attrs: Attrs<'a>) -> Parsed<()> {
         let element: &str = &attrs.element;
         match (parent, element) {
             ("fmiModelDescription", "CoSimulation") => {
@@ -112,7 +112,7 @@ impl<'a> Parser<'a> {
                         ),
                     ));
                 };
-                self.pending3 = Some(Pending3 {
+                self.pending_fmi3 = Some(PendingFmi3 {
                     attrs,
                     var_type,
                     dimensions: Vec::new(),
@@ -121,7 +121,7 @@ impl<'a> Parser<'a> {
                 });
             }
             (_, "Dimension" | "Start" | "Alias")
-                if self.pending3.is_some() && self.stack.len() >= 2 && {
+                if self.pending_fmi3.is_some() && self.stack.len() >= 2 && {
                     let n = self.stack.len();
                     self.stack[n - 2] == "ModelVariables"
                 } =>
@@ -129,7 +129,7 @@ impl<'a> Parser<'a> {
                 let at = attrs.at;
                 if element == "Alias" {
                     let name = attrs.required("name")?.to_string();
-                    if let Some(p) = self.pending3.as_mut() {
+                    if let Some(p) = self.pending_fmi3.as_mut() {
                         p.aliases.push(name);
                     }
                 } else if element == "Dimension" {
@@ -149,12 +149,12 @@ impl<'a> Parser<'a> {
                                 .to_string(),
                         ));
                     }
-                    if let Some(p) = self.pending3.as_mut() {
+                    if let Some(p) = self.pending_fmi3.as_mut() {
                         p.dimensions.push((size, vr, at));
                     }
                 } else {
                     let value = attrs.required("value")?.to_string();
-                    if let Some(p) = self.pending3.as_mut() {
+                    if let Some(p) = self.pending_fmi3.as_mut() {
                         p.starts.push(value);
                     }
                 }
@@ -180,7 +180,7 @@ impl<'a> Parser<'a> {
                             })
                     })
                     .transpose()?;
-                self.raw_structure3.push(RawUnknown3 {
+                self.raw_structure_fmi3.push(RawUnknownFmi3 {
                     list,
                     value_reference,
                     dependencies,
@@ -192,22 +192,22 @@ impl<'a> Parser<'a> {
         Ok(())
     }
 
-    pub(super) fn close3(&mut self, element: &str) -> Parsed<()> {
+    pub(super) fn close_fmi3(&mut self, element: &str) -> Parsed<()> {
         if self.parent() == Some("ModelVariables")
-            && let Some(pending) = self.pending3.take()
+            && let Some(pending) = self.pending_fmi3.take()
         {
             debug_assert_eq!(pending.var_type.as_str(), element);
             let index = self.md.variables.len();
             for alias in &pending.aliases {
                 self.md.aliases.push((alias.clone(), index));
             }
-            let variable = variable3(pending)?;
+            let variable = fmi3_variable(pending)?;
             self.md.variables.push(variable);
         }
         Ok(())
     }
 
-    pub(super) fn finish3(mut self) -> Parsed<ModelDescription> {
+    pub(super) fn finish_fmi3(mut self) -> Parsed<ModelDescription> {
         let mut names = HashSet::with_capacity(self.md.variables.len());
         let mut by_vr: HashMap<u32, usize> = HashMap::with_capacity(self.md.variables.len());
         for (index, variable) in self.md.variables.iter_mut().enumerate() {
@@ -259,7 +259,7 @@ impl<'a> Parser<'a> {
             })
         };
         // `derivative` and `<Dimension valueReference>` hold value references until
-        // here (see `variable3`); they become indices.
+        // here (see `fmi3_variable`); they become indices.
         let mut resolved = Vec::with_capacity(variables.len());
         for variable in variables {
             let derivative = variable
@@ -299,7 +299,7 @@ impl<'a> Parser<'a> {
             variable.derivative = derivative;
             variable.dimensions = dimensions;
         }
-        for raw in std::mem::take(&mut self.raw_structure3) {
+        for raw in std::mem::take(&mut self.raw_structure_fmi3) {
             let at = Some(raw.at);
             let variable = resolve(raw.value_reference, at, &|| {
                 "<ModelStructure> entry".to_string()
@@ -349,8 +349,8 @@ fn fmi3_integer(var_type: VarType) -> bool {
 }
 
 /// Builds the variable of a closed FMI 3.0 element.
-fn variable3(pending: Pending3) -> Parsed<ScalarVariable> {
-    let Pending3 {
+fn fmi3_variable(pending: PendingFmi3) -> Parsed<Variable> {
+    let PendingFmi3 {
         attrs,
         var_type: t3,
         dimensions,
@@ -392,7 +392,7 @@ fn variable3(pending: Pending3) -> Parsed<ScalarVariable> {
         .iter()
         .map(|&(size, vr, _)| match (size, vr) {
             (Some(n), _) => Dimension::Fixed(n),
-            // A value reference for now; `finish3` makes it an index.
+            // A value reference for now; `finish_fmi3` makes it an index.
             (None, vr) => Dimension::Variable(vr.unwrap_or_default() as usize),
         })
         .collect();
@@ -467,7 +467,7 @@ fn variable3(pending: Pending3) -> Parsed<ScalarVariable> {
             ),
         ));
     }
-    Ok(ScalarVariable {
+    Ok(Variable {
         name,
         value_reference,
         description: attrs.string("description"),
@@ -480,7 +480,7 @@ fn variable3(pending: Pending3) -> Parsed<ScalarVariable> {
         start,
         min: attrs.string("min"),
         max: attrs.string("max"),
-        // The state's value reference until `finish3` resolves it.
+        // The state's value reference until `finish_fmi3` resolves it.
         derivative,
         structural: fmi3_causality == fmi3::schema::Causality::StructuralParameter,
         dimensions: dims,

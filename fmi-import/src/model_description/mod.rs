@@ -19,7 +19,7 @@ use crate::error::{Error, Result};
 
 // The schema vocabulary and its rules are the shared FMI 2.0 vocabulary's, which
 // the XML writer uses too; FMI 3.0's structural parameters are parameters here
-// ([`ScalarVariable::structural`]), as FMI 3.0 rules them.
+// ([`Variable::structural`]), as FMI 3.0 rules them.
 pub use fmi2::schema::{Causality, Initial, Variability};
 
 pub use crate::types::{Value, ValueKind, VarType};
@@ -36,7 +36,7 @@ pub enum Dimension {
 
 /// One variable: an FMI 2.0 `<ScalarVariable>` or an FMI 3.0 typed element.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ScalarVariable {
+pub struct Variable {
     /// The unique name.
     pub name: String,
     /// The value reference used at the FMI API.
@@ -70,7 +70,7 @@ pub struct ScalarVariable {
     pub dimensions: Vec<Dimension>,
 }
 
-impl ScalarVariable {
+impl Variable {
     /// Whether it is an array (has `<Dimension>`s).
     pub fn is_array(&self) -> bool {
         !self.dimensions.is_empty()
@@ -226,7 +226,7 @@ pub struct ModelDescription {
     /// `<DefaultExperiment>`.
     pub default_experiment: Option<DefaultExperiment>,
     /// `<ModelVariables>`, in document order.
-    pub variables: Vec<ScalarVariable>,
+    pub variables: Vec<Variable>,
     /// `<ModelStructure><Outputs>`.
     pub outputs: Vec<Unknown>,
     /// `<ModelStructure><Derivatives>`: the state derivatives, in the order of the
@@ -343,7 +343,7 @@ impl ModelDescription {
 
     /// Looks a variable up by name (or FMI 3.0 alias), returning its index and
     /// itself.
-    pub fn variable(&self, name: &str) -> Option<(usize, &ScalarVariable)> {
+    pub fn variable(&self, name: &str) -> Option<(usize, &Variable)> {
         self.variables
             .iter()
             .enumerate()
@@ -541,7 +541,7 @@ fn collect_attributes<'b>(
 /// A `<ScalarVariable>` whose type element has not been seen yet.
 struct PendingVariable<'a> {
     attrs: Attrs<'a>,
-    typed: Option<ScalarVariable>,
+    typed: Option<Variable>,
 }
 
 struct Parser<'a> {
@@ -556,12 +556,12 @@ struct Parser<'a> {
     raw_derivatives: Vec<(usize, Option<Vec<usize>>, usize)>,
     simple_type_units: BTreeMap<String, String>,
     current_simple_type: Option<String>,
-    /// Whether the root says FMI 3.0: then [`Parser::open3`] reads the elements.
+    /// Whether the root says FMI 3.0: then [`Parser::open_fmi3`] reads the elements.
     fmi3: bool,
     /// The FMI 3.0 variable element being read, until it closes.
-    pending3: Option<Pending3<'a>>,
-    /// FMI 3.0 `<ModelStructure>` entries, by value reference, resolved in `finish3`.
-    raw_structure3: Vec<RawUnknown3>,
+    pending_fmi3: Option<PendingFmi3<'a>>,
+    /// FMI 3.0 `<ModelStructure>` entries, by value reference, resolved in `finish_fmi3`.
+    raw_structure_fmi3: Vec<RawUnknownFmi3>,
 }
 
 impl<'a> Parser<'a> {
@@ -607,8 +607,8 @@ impl<'a> Parser<'a> {
             simple_type_units: BTreeMap::new(),
             current_simple_type: None,
             fmi3: false,
-            pending3: None,
-            raw_structure3: Vec::new(),
+            pending_fmi3: None,
+            raw_structure_fmi3: Vec::new(),
         }
     }
 
@@ -717,7 +717,7 @@ impl<'a> Parser<'a> {
             return Ok(());
         }
         if self.fmi3 {
-            return self.open3(&parent, attrs);
+            return self.open_fmi3(&parent, attrs);
         }
         match (&*parent, element) {
             ("fmiModelDescription", "CoSimulation") => {
@@ -896,7 +896,7 @@ impl<'a> Parser<'a> {
                 })
             })
             .transpose()?;
-        pending.typed = Some(ScalarVariable {
+        pending.typed = Some(Variable {
             name,
             value_reference,
             description: sv.string("description"),
@@ -922,7 +922,7 @@ impl<'a> Parser<'a> {
             return Ok(());
         };
         if self.fmi3 {
-            return self.close3(&element);
+            return self.close_fmi3(&element);
         }
         match &*element {
             "ScalarVariable" if self.parent() == Some("ModelVariables") => {
@@ -947,7 +947,7 @@ impl<'a> Parser<'a> {
 
     fn finish(mut self) -> Parsed<ModelDescription> {
         if self.fmi3 {
-            return self.finish3();
+            return self.finish_fmi3();
         }
         let mut names = HashSet::with_capacity(self.md.variables.len());
         for variable in &self.md.variables {
@@ -1025,7 +1025,7 @@ impl<'a> Parser<'a> {
 }
 
 mod fmi3;
-use fmi3::{Pending3, RawUnknown3};
+use fmi3::{PendingFmi3, RawUnknownFmi3};
 
 #[cfg(test)]
 mod tests {

@@ -26,7 +26,7 @@ use serde_json::{Map, Value as Json, json};
 
 use super::{LogEntry, Observer, Point, RunEnd, RunSetup, push_json_value};
 use crate::error::{Error, Result};
-use crate::import::{Dimension, ModelDescription, ScalarVariable, Status, Value, ValueKind};
+use crate::import::{Dimension, ModelDescription, Status, Value, ValueKind, Variable};
 use crate::output::OutputFile;
 
 /// How the instances' messages are encoded (`cosim run --encoding`).
@@ -132,7 +132,7 @@ fn protobuf_type(kind: ValueKind) -> Type {
 /// is written in every message.
 pub fn instance_protobuf_schema<'a>(
     model: &ModelDescription,
-    variables: impl IntoIterator<Item = &'a ScalarVariable>,
+    variables: impl IntoIterator<Item = &'a Variable>,
 ) -> (String, Vec<u8>) {
     let message = protobuf_field_name(&model.model_name, &mut Default::default());
     let mut taken = std::collections::HashSet::new();
@@ -171,7 +171,7 @@ pub fn instance_protobuf_schema<'a>(
 /// wire type, as a varint), rendered once per variable. An array of numbers is
 /// packed (one length-delimited record); an array of strings or bytes repeats the
 /// key before every element.
-fn protobuf_key(number: u32, v: &ScalarVariable) -> Vec<u8> {
+fn protobuf_key(number: u32, v: &Variable) -> Vec<u8> {
     use prost::encoding::{WireType, encode_key};
     let kind = v.var_type.kind();
     let wire_type = match kind {
@@ -351,7 +351,7 @@ fn json_integer(n: i128) -> Json {
 /// is reproducible.
 pub fn instance_json_schema<'a>(
     model: &ModelDescription,
-    variables: impl IntoIterator<Item = &'a ScalarVariable>,
+    variables: impl IntoIterator<Item = &'a Variable>,
 ) -> String {
     let mut properties = Map::new();
     let mut required = Vec::new();
@@ -676,7 +676,7 @@ impl<W: Write + Seek> Observer for McapWriter<W> {
             if positions.as_ref().is_some_and(Vec::is_empty) {
                 continue;
             }
-            let variables: Vec<&ScalarVariable> = match &positions {
+            let variables: Vec<&Variable> = match &positions {
                 None => instance.recorded_variables().collect(),
                 Some(positions) => positions
                     .iter()

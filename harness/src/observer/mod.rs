@@ -23,7 +23,7 @@ pub use self::mcap::{
 };
 use crate::error::Result;
 pub(crate) use crate::import::push_hex;
-use crate::import::{LogMessage, ModelDescription, ScalarVariable, Value};
+use crate::import::{LogMessage, ModelDescription, Value, Variable};
 use crate::scenario::TimeGrid;
 
 /// What observers learn before the first point.
@@ -119,7 +119,7 @@ pub struct InstanceSetup {
 
 impl InstanceSetup {
     /// The recorded variables, in the order of the values in a [`Point`].
-    pub fn recorded_variables(&self) -> impl Iterator<Item = &ScalarVariable> + '_ {
+    pub fn recorded_variables(&self) -> impl Iterator<Item = &Variable> + '_ {
         self.recorded
             .iter()
             .map(|&i| &self.model_description.variables[i])
