@@ -2,11 +2,10 @@
 //! its FMU as the callback environment, and [`log`], what both standards' callbacks do
 //! with a message.
 
-use std::ffi::{c_char, c_void};
+use std::ffi::{CStr, c_char, c_void};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
-use crate::standard::string_from;
 use crate::{LogMessage, Status};
 
 /// Where the logger callback puts messages; boxed and owned by its instance.
@@ -98,6 +97,21 @@ pub(crate) unsafe fn log(
             message,
         });
     }));
+}
+
+/// Copies a C string (NULL is empty), replacing invalid UTF-8.
+///
+/// # Safety
+/// `pointer` is NULL or points to a NUL-terminated string.
+pub(crate) unsafe fn string_from(pointer: *const c_char) -> String {
+    if pointer.is_null() {
+        String::new()
+    } else {
+        // SAFETY: guaranteed by the caller.
+        unsafe { CStr::from_ptr(pointer) }
+            .to_string_lossy()
+            .into_owned()
+    }
 }
 
 /// Turns a printf format that has no arguments into its text (`%%` is `%`).

@@ -18,7 +18,9 @@ mod names;
 
 pub(crate) use names::{FMI2_NAMES, FMI3_NAMES, Names};
 
-use std::ffi::{CStr, c_char, c_void};
+use std::ffi::{CStr, c_void};
+
+pub(crate) use crate::log::string_from;
 use std::path::Path;
 use std::sync::OnceLock;
 
@@ -383,24 +385,9 @@ pub(crate) unsafe fn bind_symbol<T: Copy>(
         .map_err(|_| symbol)
 }
 
-/// Copies a C string (NULL is empty), replacing invalid UTF-8.
-///
-/// # Safety
-/// `pointer` is NULL or points to a NUL-terminated string.
-pub(crate) unsafe fn string_from(pointer: *const c_char) -> String {
-    if pointer.is_null() {
-        String::new()
-    } else {
-        // SAFETY: guaranteed by the caller.
-        unsafe { CStr::from_ptr(pointer) }
-            .to_string_lossy()
-            .into_owned()
-    }
-}
-
 #[cfg(test)]
 mod tests {
-    use std::ffi::CString;
+    use std::ffi::{CString, c_char};
 
     use super::*;
     use crate::LogMessage;
