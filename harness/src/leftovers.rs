@@ -3,7 +3,7 @@
 //! without ever touching a live run's.
 //!
 //! - Output files are written under `.<name>.<pid>.cosim-partial` beside their target
-//!   and renamed onto it when finished ([`OutputFile`](crate::output::OutputFile)).
+//!   and renamed onto it when finished (the output module's `OutputFile`).
 //! - FMUs unpack into `cosim-fmu-<pid>-*` in the temporary directory
 //!   ([`UNPACK_PREFIX`]).
 //!

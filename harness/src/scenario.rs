@@ -59,6 +59,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::import::model_description::MAX_ARRAY_ELEMENTS_IN_TOTAL;
 use crate::import::{
     Causality, ModelDescription, Value, ValueKind, VarType, Variability, Variable,
 };
@@ -246,8 +247,12 @@ pub struct VarRef {
 pub struct CheckedInstance {
     /// The instance name.
     pub name: String,
-    /// Start values to set before initialization, by variable index, typed.
+    /// Start values to set before initialization, by variable index, typed and of
+    /// the variable's shape.
     pub start_values: Vec<(usize, Value)>,
+    /// The element count of every array variable, by variable index (sizes from the
+    /// structural parameters: the scenario's values, else their start).
+    pub elements: BTreeMap<usize, usize>,
     /// Whether to switch on the FMU's debug logging.
     pub debug_logging: bool,
 }
@@ -898,16 +903,28 @@ impl Scenario {
             .iter()
             .map(|name| resolve_recorded(name, &names, models, &sources))
             .collect::<Result<Vec<_>>>()?;
-        let instances = self
-            .fmus
-            .iter()
-            .zip(starts)
-            .map(|((name, entry), starts)| CheckedInstance {
+        let mut instances = Vec::with_capacity(names.len());
+        let mut total_elements = 0usize;
+        for (i, ((name, entry), starts)) in self.fmus.iter().zip(starts).enumerate() {
+            let elements = array_elements(name, models[i], &starts, &mut total_elements)?;
+            for (index, value) in &starts {
+                let var = &models[i].variables[*index];
+                check_start_value(
+                    &format!("fmus.{name}.start.{}", var.name),
+                    &format!("{name}.{}", var.name),
+                    var,
+                    value,
+                    elements.get(index).copied(),
+                )?;
+            }
+            instances.push(CheckedInstance {
                 name: name.clone(),
                 start_values: starts.into_iter().collect(),
+                elements,
                 debug_logging: entry.debug_logging,
-            })
-            .collect();
+            });
+        }
+        check_shapes(&instances, models, &connections, &mut sources, &feeds)?;
         Ok(CheckedScenario {
             grid,
             instances,
@@ -1281,6 +1298,121 @@ pub(crate) fn value_to_toml(value: &Value) -> toml::Value {
         Value::Binary(b) => toml::Value::String(crate::import::hex(b)),
         Value::Array(items) => toml::Value::Array(items.iter().map(value_to_toml).collect()),
     }
+}
+
+/// The element count of every array variable of instance `name`, by variable index,
+/// from its structural parameters (`starts`, else their start values), adding them to
+/// `total`: more than [`MAX_ARRAY_ELEMENTS_IN_TOTAL`] in one run is refused.
+fn array_elements(
+    name: &str,
+    model: &ModelDescription,
+    starts: &BTreeMap<usize, Value>,
+    total: &mut usize,
+) -> Result<BTreeMap<usize, usize>> {
+    let mut elements = BTreeMap::new();
+    for (index, v) in model.variables.iter().enumerate() {
+        if v.is_array() {
+            let item = || format!("fmus.{name}");
+            let n = model
+                .elements(index, |p| starts.get(&p).cloned())
+                .map_err(|message| Error::scenario(item(), message))?;
+            *total += n;
+            if *total > MAX_ARRAY_ELEMENTS_IN_TOTAL {
+                return Err(Error::scenario(
+                    item(),
+                    format!(
+                        "`{}` brings the array elements of the run to {total}, more than the \
+                         limit of {MAX_ARRAY_ELEMENTS_IN_TOTAL} in total",
+                        v.name
+                    ),
+                ));
+            }
+            elements.insert(index, n);
+        }
+    }
+    Ok(elements)
+}
+
+/// The one check of a start value against its variable (`name`, `INSTANCE.VARIABLE`,
+/// of `elements` elements if an array), for the scenario's start values and
+/// overrides and for [`Simulation::reset`](crate::Simulation::reset): its type and
+/// shape. `item` names where it was given.
+pub(crate) fn check_start_value(
+    item: &str,
+    name: &str,
+    var: &Variable,
+    value: &Value,
+    elements: Option<usize>,
+) -> Result<()> {
+    if value.fits(var.var_type.kind(), elements) {
+        return Ok(());
+    }
+    Err(Error::scenario(
+        item,
+        match elements {
+            Some(n) => format!(
+                "`{name}` is an array of {n} {} elements, and {value} is not one",
+                var.var_type
+            ),
+            None => format!(
+                "`{name}` is {}, and {value} is not one",
+                var.var_type.with_article()
+            ),
+        },
+    ))
+}
+
+/// Refuses a connection or feed between variables of different shapes (a scalar and
+/// an array, arrays of different sizes), and sizes the sources' array columns as the
+/// inputs they feed.
+fn check_shapes(
+    instances: &[CheckedInstance],
+    models: &[&ModelDescription],
+    connections: &[CheckedConnection],
+    sources: &mut [CheckedSource],
+    feeds: &[CheckedFeed],
+) -> Result<()> {
+    let elements = |v: VarRef| instances[v.instance].elements.get(&v.variable).copied();
+    let full_name = |v: VarRef| {
+        format!(
+            "{}.{}",
+            instances[v.instance].name, models[v.instance].variables[v.variable].name
+        )
+    };
+    for c in connections {
+        let (from_n, to_n) = (elements(c.from), elements(c.to));
+        if from_n != to_n {
+            let shape = |n: Option<usize>| match n {
+                None => "a scalar".to_string(),
+                Some(n) => format!("an array of {n} elements"),
+            };
+            let (from, to) = (full_name(c.from), full_name(c.to));
+            return Err(Error::scenario(
+                format!("connection {from} -> {to}"),
+                format!(
+                    "shape mismatch: `{from}` is {} but `{to}` is {}",
+                    shape(from_n),
+                    shape(to_n)
+                ),
+            ));
+        }
+    }
+    for feed in feeds {
+        let n = elements(feed.to);
+        let source = &mut sources[feed.source];
+        let spec = &mut source.columns[feed.column];
+        if spec.elements.is_some() && spec.elements != n {
+            return Err(Error::scenario(
+                format!("inputs.{}", source.name),
+                format!(
+                    "shape mismatch: column `{}` feeds arrays of different sizes",
+                    source.header.columns[spec.column]
+                ),
+            ));
+        }
+        spec.elements = n;
+    }
+    Ok(())
 }
 
 /// Looks up a variable whose start value may be set.

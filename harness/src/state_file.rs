@@ -66,37 +66,13 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::master::{HARNESS_VERSION, Simulation};
+pub use crate::master::{InstanceState, SavedStates};
 use crate::scenario::{Scenario, TimeGrid};
 
 /// The `format` member of every state file.
 pub const FORMAT: &str = "cosim-state";
 /// The format version this build writes and reads.
 pub const FORMAT_VERSION: u32 = 1;
-
-/// One instance's saved state.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct InstanceState {
-    /// The instance name.
-    pub name: String,
-    /// The GUID of the FMU the state came from.
-    pub guid: String,
-    /// The bytes of `fmi2SerializeFMUstate`.
-    pub state: Vec<u8>,
-}
-
-/// Every instance's state at one communication point.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct SavedStates {
-    /// The communication point `k`.
-    pub point: u64,
-    /// The point's sequence number (its MCAP `sequence`): `k`, plus the points
-    /// before it where a single FMU's step was cut at an input event.
-    pub sequence: u64,
-    /// `t_k`, ns.
-    pub time_ns: i64,
-    /// Per instance, in the scenario's order.
-    pub instances: Vec<InstanceState>,
-}
 
 /// The contents of a state file.
 #[derive(Debug, Clone, PartialEq, Eq)]

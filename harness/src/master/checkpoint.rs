@@ -1,12 +1,36 @@
 //! Saving every FMU's state at one communication point, and resuming a run from it
 //! (`cosim run --save-state FILE --at T` and `cosim run --resume FILE`). Where in the
-//! step the states are taken, and why resuming is bit-identical: see
-//! [`crate::state_file`].
+//! step the states are taken, and why resuming is bit-identical: see the state file
+//! module, which writes them to a file and reads them back.
 
 use super::Simulation;
 use crate::error::{Error, Result};
 use crate::observer::{Observer, RunEnd};
-use crate::state_file::{InstanceState, SavedStates};
+
+/// One instance's saved state.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct InstanceState {
+    /// The instance name.
+    pub name: String,
+    /// The GUID of the FMU the state came from.
+    pub guid: String,
+    /// The bytes of `fmi2SerializeFMUstate`.
+    pub state: Vec<u8>,
+}
+
+/// Every instance's state at one communication point.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SavedStates {
+    /// The communication point `k`.
+    pub point: u64,
+    /// The point's sequence number (its MCAP `sequence`): `k`, plus the points
+    /// before it where a single FMU's step was cut at an input event.
+    pub sequence: u64,
+    /// `t_k`, ns.
+    pub time_ns: i64,
+    /// Per instance, in the scenario's order.
+    pub instances: Vec<InstanceState>,
+}
 
 /// What [`Simulation::save_states_at`] asked for, and what was saved.
 #[derive(Debug, Default)]
@@ -29,7 +53,7 @@ impl Simulation {
     /// `canSerializeFMUstate` (in `<CoSimulation>`), naming the first one and the
     /// missing capability.
     pub fn check_state_support(&self, what: &str) -> Result<()> {
-        for slave in &self.slaves {
+        for slave in &self.plan.slaves {
             let md = slave.fmu.model_description();
             let fmi3 = md.is_fmi3();
             let (get_set, serialize) = md.co_simulation.as_ref().map_or((false, false), |cs| {
@@ -66,17 +90,17 @@ impl Simulation {
     }
 
     /// Asks the run to save every FMU's state at communication point `k`, after its
-    /// exchange and recording, before its step (see [`crate::state_file`]). Fails if an FMU cannot
+    /// exchange and recording, before its step (see the state file module). Fails if an FMU cannot
     /// save its state or `k` is past the stop time. The states are then available
     /// from [`saved_states`](Self::saved_states) once the run has passed `t_k`.
     pub fn save_states_at(&mut self, k: u64) -> Result<()> {
         self.check_state_support("saving the state")?;
-        if k > self.grid.steps {
+        if k > self.plan.grid.steps {
             return Err(Error::scenario(
                 "--at",
                 format!(
                     "point {k} is after the last point {} (the stop time)",
-                    self.grid.steps
+                    self.plan.grid.steps
                 ),
             ));
         }
@@ -97,7 +121,7 @@ impl Simulation {
     /// and input file path absolute, as TOML: what a state file records, so that it can be resumed
     /// from any directory.
     pub fn state_scenario_toml(&self) -> String {
-        let mut scenario = self.resolved.clone();
+        let mut scenario = self.plan.resolved.clone();
         let absolute = |path: &std::path::Path| {
             let joined = scenario.base_dir.join(path);
             std::fs::canonicalize(&joined)
@@ -127,7 +151,7 @@ impl Simulation {
             return Ok(());
         }
         let mut instances = Vec::with_capacity(self.instances.len());
-        for (instance, slave) in self.instances.iter_mut().zip(&self.slaves) {
+        for (instance, slave) in self.instances.iter_mut().zip(&self.plan.slaves) {
             instances.push(InstanceState {
                 name: slave.name.clone(),
                 guid: slave.fmu.model_description().guid.clone(),
@@ -147,29 +171,29 @@ impl Simulation {
     /// same instances, each from an FMU with the same GUID. The message names the
     /// first mismatch.
     pub fn check_saved_states(&self, saved: &SavedStates) -> std::result::Result<(), String> {
-        if saved.point > self.grid.steps {
+        if saved.point > self.plan.grid.steps {
             return Err(format!(
                 "the state was saved at point {}, after the scenario's last point {}",
-                saved.point, self.grid.steps
+                saved.point, self.plan.grid.steps
             ));
         }
-        if self.grid.time_ns(saved.point) != saved.time_ns {
+        if self.plan.grid.time_ns(saved.point) != saved.time_ns {
             return Err(format!(
                 "the state was saved at t = {} s, but point {} of the scenario is at t = {} s",
                 crate::time::format_seconds(saved.time_ns),
                 saved.point,
-                crate::time::format_seconds(self.grid.time_ns(saved.point))
+                crate::time::format_seconds(self.plan.grid.time_ns(saved.point))
             ));
         }
         let names = |it: &mut dyn Iterator<Item = &str>| it.collect::<Vec<_>>().join(", ");
         let saved_names = names(&mut saved.instances.iter().map(|i| i.name.as_str()));
-        let our_names = names(&mut self.slaves.iter().map(|s| s.name.as_str()));
+        let our_names = names(&mut self.plan.slaves.iter().map(|s| s.name.as_str()));
         if saved_names != our_names {
             return Err(format!(
                 "the state file holds instances [{saved_names}], the scenario has [{our_names}]"
             ));
         }
-        for (state, slave) in saved.instances.iter().zip(&self.slaves) {
+        for (state, slave) in saved.instances.iter().zip(&self.plan.slaves) {
             let guid = &slave.fmu.model_description().guid;
             if &state.guid != guid {
                 return Err(format!(
@@ -202,7 +226,7 @@ impl Simulation {
         self.check_saved_states(saved)
             .map_err(|message| Error::scenario("resume", message))?;
         self.check_state_support("resuming from a saved state")?;
-        self.setup.metadata.insert(
+        self.plan.setup.metadata.insert(
             "resumed_from".to_string(),
             format!(
                 "point {} (t = {} s)",

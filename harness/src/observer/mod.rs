@@ -7,7 +7,7 @@
 //! the end, also when the run stops early.
 //!
 //! Provided observers: [`McapWriter`], [`CsvWriter`], [`MemoryRecorder`] (for tests)
-//! and [`SummaryObserver`](crate::summary::SummaryObserver). An observer may also end
+//! and the summary module's `SummaryObserver`. An observer may also end
 //! a run early through its stop hook, [`Observer::stop_requested`].
 
 mod csv;
@@ -242,7 +242,7 @@ impl std::fmt::Display for EndReason {
 }
 
 /// The end of a run, as told to [`Observer::finish`] and returned by
-/// [`Simulation::run`](crate::master::Simulation::run).
+/// `Simulation::run`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct RunEnd {
     /// Why it ended.

@@ -1,0 +1,527 @@
+//! The loop: instantiation and initialization, then at every communication point
+//! exchange, record and step, and the end of the run.
+
+use super::exchange::{
+    batched_exchange, check_finite, exchange_one, prepare, read_batches, read_source, set_one,
+};
+use super::{EndedBy, Phase, Simulation};
+use crate::error::{Error, Result};
+use std::sync::atomic::Ordering;
+
+use crate::import::{Instance, Interface, LogMessage, Status, StepResult, Value, ValueKind};
+use crate::observer::{EndReason, LogEntry, Observer, Point, RunEnd};
+use crate::signals::SignalSource;
+use crate::time::to_seconds;
+
+impl Simulation {
+    /// Instantiates every FMU, sets the start values, and runs the initialization
+    /// mode: `fmi2Instantiate`, `fmi2SetupExperiment`, `fmi2Set*`,
+    /// `fmi2EnterInitializationMode` for each, then `fmi2ExitInitializationMode` for
+    /// each.
+    fn initialize(&mut self) -> Result<()> {
+        let start = to_seconds(self.plan.grid.start_ns);
+        let stop = to_seconds(self.plan.grid.stop_ns);
+        self.open_sources()?;
+        let fmu_count = self.plan.slaves.len();
+        for (i, slave) in self.plan.slaves.iter().enumerate() {
+            // After a reset the instances are there already.
+            if self.instances.len() == i {
+                let instance = slave.fmu.instantiate(
+                    &slave.name,
+                    Interface::CoSimulation,
+                    slave.debug_logging,
+                )?;
+                self.instances.push(instance);
+            }
+            let fed: Vec<(u32, ValueKind, &Value)> = self
+                .plan
+                .feeds
+                .iter()
+                .filter(|f| f.to == i && f.before_initialization)
+                .map(|f| {
+                    (
+                        f.to_vr,
+                        f.kind,
+                        &self.values[fmu_count + f.source][f.column],
+                    )
+                })
+                .collect();
+            // Kept even on failure, so that its log reaches the observers.
+            prepare(&mut self.instances[i], slave, &fed, start, stop)?;
+        }
+        for instance in &mut self.instances {
+            instance.exit_initialization_mode()?;
+        }
+        Ok(())
+    }
+
+    /// Opens every signal source's file and reads its values at the start time into
+    /// its record row.
+    fn open_sources(&mut self) -> Result<()> {
+        let fmu_count = self.plan.slaves.len();
+        for (s, (source, slot)) in self.plan.sources.iter().zip(&mut self.readers).enumerate() {
+            let mut reader = SignalSource::open(&source.header, source.columns.clone())?;
+            reader.sample(self.plan.grid.start_ns, &mut self.values[fmu_count + s])?;
+            *slot = Some(reader);
+        }
+        Ok(())
+    }
+
+    /// Passes the instances' log messages to the observers, stamped `time_ns`.
+    /// Checking that there are none is on the path of every point; the passing is
+    /// not.
+    #[inline]
+    fn forward_logs(&mut self, observers: &mut [&mut dyn Observer], time_ns: i64) -> Result<()> {
+        if self.instances.iter().any(Instance::has_log) {
+            self.forward_waiting_logs(observers, time_ns)
+        } else {
+            Ok(())
+        }
+    }
+
+    #[inline(never)]
+    fn forward_waiting_logs(
+        &mut self,
+        observers: &mut [&mut dyn Observer],
+        time_ns: i64,
+    ) -> Result<()> {
+        for (instance, setup) in self.instances.iter().zip(&self.plan.setup.instances) {
+            self.logs.clear();
+            instance.drain_log(&mut self.logs);
+            for message in &self.logs {
+                let entry = LogEntry {
+                    time_ns,
+                    instance: &setup.name,
+                    message,
+                };
+                for o in observers.iter_mut() {
+                    o.log(&entry)?;
+                }
+            }
+        }
+        self.logs.clear();
+        Ok(())
+    }
+
+    /// Starts the observers, then instantiates and initializes the FMUs, passing the
+    /// messages they log on to the observers. Called by [`run`](Self::run) and, when
+    /// needed, by [`advance`](Self::advance). Errors carry the start time.
+    pub fn start(&mut self, observers: &mut [&mut dyn Observer]) -> Result<()> {
+        match self.phase {
+            Phase::Loaded => {}
+            Phase::Running => return Ok(()),
+            Phase::Ended => return Err(Error::Ended),
+        }
+        for o in observers.iter_mut() {
+            o.start(&self.plan.setup)?;
+        }
+        let start_ns = self.plan.grid.start_ns;
+        // What loading accepted but is worth saying, as warnings of the instance.
+        for slave in &self.plan.slaves {
+            for warning in slave.fmu.warnings() {
+                let message = LogMessage {
+                    status: Status::Warning,
+                    category: "cosim".to_string(),
+                    message: format!("{}: {warning}", slave.fmu.path().display()),
+                };
+                let entry = LogEntry {
+                    time_ns: start_ns,
+                    instance: &slave.name,
+                    message: &message,
+                };
+                for o in observers.iter_mut() {
+                    o.log(&entry)?;
+                }
+            }
+        }
+        let result = self.initialize();
+        if result.is_err() {
+            self.phase = Phase::Ended;
+        } else {
+            self.phase = Phase::Running;
+        }
+        let logged = self.forward_logs(observers, start_ns);
+        result.map_err(|e| at_time(e, start_ns))?;
+        logged
+    }
+
+    /// Step 1 at `t_k`: what the signal sources give, then every connection, in
+    /// dependency order.
+    fn exchange(&mut self) -> Result<()> {
+        let time_ns = self.time_ns();
+        let ended = self.ended.as_ref().map(|e| e.instance);
+        if !self.readers.is_empty() {
+            self.feed(time_ns, ended)?;
+        }
+        for g in &mut self.plan.exchanges {
+            if ended == Some(g.connections[0].to) {
+                // An instance that ended the run takes no more inputs; what feeds
+                // it is still read, for the record.
+                for e in &g.connections {
+                    read_source(
+                        &mut self.instances,
+                        &self.plan.slaves,
+                        &mut self.values,
+                        e,
+                        time_ns,
+                    )?;
+                }
+                continue;
+            }
+            if !(g.batched() && batched_exchange(&mut self.instances, &mut self.values, g)?) {
+                // One connection at a time: other types, and a batch that read a
+                // value that is not finite, which this repeats so that the
+                // connections before that one are set and recorded and the error
+                // names it, as without batching.
+                for e in &g.connections {
+                    exchange_one(
+                        &mut self.instances,
+                        &self.plan.slaves,
+                        &mut self.values,
+                        e,
+                        time_ns,
+                    )?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Reads every source at `time_ns` into its record row and sets its columns on the
+    /// inputs they feed (not on an instance that ended the run).
+    #[inline(never)]
+    fn feed(&mut self, time_ns: i64, ended: Option<usize>) -> Result<()> {
+        let fmu_count = self.plan.slaves.len();
+        for (s, reader) in self.readers.iter_mut().enumerate() {
+            if let Some(reader) = reader.as_mut() {
+                reader.sample(time_ns, &mut self.values[fmu_count + s])?;
+            }
+        }
+        for f in &self.plan.feeds {
+            if ended == Some(f.to) {
+                continue;
+            }
+            let (fmus, sources) = self.values.split_at_mut(fmu_count);
+            let value = &sources[f.source][f.column];
+            set_one(&mut self.instances[f.to], f.to_vr, f.kind, f.array, value)?;
+            if let Some(slot) = f.to_slot {
+                fmus[f.to][slot].assign(value);
+            }
+        }
+        Ok(())
+    }
+
+    /// Step 2 at `t_k`: read the outputs no connection has read, and hand the point
+    /// to the observers.
+    fn record(&mut self, observers: &mut [&mut dyn Observer]) -> Result<()> {
+        if observers.is_empty() {
+            return Ok(());
+        }
+        let time_ns = self.time_ns();
+        for ((slave, instance), record) in self
+            .plan
+            .slaves
+            .iter_mut()
+            .zip(&mut self.instances)
+            .zip(&mut self.values)
+        {
+            read_batches(instance, slave, record, time_ns)?;
+            let r = &slave.reads;
+            for &(vr, kind, slot) in &r.others {
+                instance.get_value(vr, kind, &mut record[slot])?;
+                check_finite(instance, &slave.names, slot, &record[slot], time_ns)?;
+            }
+        }
+        let point = Point {
+            index: self.k + self.cuts,
+            time_ns,
+            values: &self.values,
+        };
+        for o in observers.iter_mut() {
+            o.record(&point)?;
+        }
+        Ok(())
+    }
+
+    /// Step 3: `fmi2DoStep(t_k, step)` on every instance; then `k += 1`. Returns
+    /// whether another point follows: not when an instance ended the run at `t_k`
+    /// itself.
+    fn step(&mut self) -> Result<bool> {
+        let t_k = self.time_ns();
+        let next_grid = self.plan.grid.time_ns(self.k + 1);
+        let end = if self.plan.cut_at_events {
+            self.next_input_event(t_k, next_grid)?
+        } else {
+            next_grid
+        };
+        let t = to_seconds(t_k);
+        let h = to_seconds(end - t_k);
+        for (i, instance) in self.instances.iter_mut().enumerate() {
+            if let StepResult::Ended {
+                signal,
+                last_successful_time,
+                message,
+            } = instance.do_step(t, h)?
+            {
+                let ended = ended_by_fmu(signal, last_successful_time, message, i, t_k, end);
+                // The first instance to end the run is the one named.
+                self.ended.get_or_insert(ended);
+            }
+        }
+        if end == next_grid {
+            self.k += 1;
+            self.off_grid_ns = None;
+        } else {
+            // A step cut at an input event: the next point is off the grid.
+            self.cuts += 1;
+            self.off_grid_ns = Some(end);
+        }
+        let Some(ended) = &mut self.ended else {
+            return Ok(true);
+        };
+        if ended.time_ns <= t_k {
+            // Nothing was done since the point already recorded.
+            ended.point_pending = false;
+            return Ok(false);
+        }
+        if ended.time_ns != end {
+            self.off_grid_ns = Some(ended.time_ns);
+        }
+        Ok(true)
+    }
+
+    /// Where a step from `t_k` ends when steps are cut at input events: the first
+    /// event of any source after `t_k`, if it comes before `next_grid`.
+    #[inline(never)]
+    fn next_input_event(&mut self, t_k: i64, next_grid: i64) -> Result<i64> {
+        let mut end = next_grid;
+        for reader in &mut self.readers {
+            if let Some(reader) = reader.as_mut()
+                && let Some(event) = reader.next_event(t_k, end)?
+            {
+                end = end.min(event);
+            }
+        }
+        Ok(end)
+    }
+
+    /// One communication point: exchange and record at `t_k`, then, unless `t_k` is
+    /// the stop time, step to `t_{k+1}`. Returns whether another point follows.
+    /// Errors, and the messages the FMUs log meanwhile (also those of the step), carry
+    /// the time `t_k`.
+    pub fn advance(&mut self, observers: &mut [&mut dyn Observer]) -> Result<bool> {
+        match self.phase {
+            Phase::Loaded => self.start(observers)?,
+            Phase::Running => {}
+            Phase::Ended => return Err(Error::Ended),
+        }
+        if self.last_point_ns == Some(self.plan.grid.stop_ns)
+            || self.ended.as_ref().is_some_and(|e| !e.point_pending)
+        {
+            // The last point is done; only `finish` remains.
+            return Ok(false);
+        }
+        let time_ns = self.time_ns();
+        let result = self.advance_inner(observers);
+        let logged = self.forward_logs(observers, time_ns);
+        if result.is_err() {
+            self.phase = Phase::Ended;
+        }
+        let more = result.map_err(|e| at_time(e, time_ns))?;
+        logged?;
+        Ok(more)
+    }
+
+    fn advance_inner(&mut self, observers: &mut [&mut dyn Observer]) -> Result<bool> {
+        self.exchange()?;
+        self.record(observers)?;
+        self.save_if_due()?;
+        self.points += 1;
+        self.last_point_ns = Some(self.time_ns());
+        if let Some(ended) = &mut self.ended {
+            ended.point_pending = false;
+            return Ok(false);
+        }
+        if self.k >= self.plan.grid.steps {
+            return Ok(false);
+        }
+        self.step()
+    }
+
+    fn stop_requested(&self) -> bool {
+        self.stop.as_ref().is_some_and(|f| f.load(Ordering::SeqCst))
+    }
+
+    /// Runs from the current point to the stop time (or a stop request) and finishes
+    /// the observers, whatever happens.
+    ///
+    /// Returns how the run ended: [`EndReason::Completed`] or
+    /// [`EndReason::Interrupted`]. A failed FMI call or an unusable value is an error;
+    /// the observers have been told ([`EndReason::Failed`]) and finished by then, so an
+    /// MCAP file is complete and readable up to the point of failure.
+    pub fn run(&mut self, observers: &mut [&mut dyn Observer]) -> Result<RunEnd> {
+        self.run_after(observers, |_| Ok(()))
+    }
+
+    /// [`start`](Self::start), then `prepare`, then the points to the stop time (or a
+    /// stop request), and [`finish`](Self::finish) whatever happened: the body of
+    /// [`run`](Self::run) and of resuming from saved states.
+    pub(super) fn run_after(
+        &mut self,
+        observers: &mut [&mut dyn Observer],
+        prepare: impl FnOnce(&mut Self) -> Result<()>,
+    ) -> Result<RunEnd> {
+        let outcome = self
+            .start(observers)
+            .and_then(|()| prepare(self))
+            .and_then(|()| self.run_loop(observers));
+        let reason = match &outcome {
+            Ok(reason) => reason.clone(),
+            Err(e) => EndReason::Failed(e.to_string()),
+        };
+        let finished = self.finish(observers, reason);
+        outcome?;
+        finished
+    }
+
+    /// The one run loop: points until the stop time, an FMU ends the run, a stop
+    /// request, or an observer's stop hook.
+    fn run_loop(&mut self, observers: &mut [&mut dyn Observer]) -> Result<EndReason> {
+        loop {
+            if !self.advance(observers)? {
+                return Ok(self.end_reason());
+            }
+            if self.stop_requested() {
+                return Ok(EndReason::Interrupted);
+            }
+            if observers.iter().any(|o| o.stop_requested()) {
+                return Ok(EndReason::StoppedByObserver);
+            }
+        }
+    }
+
+    /// How a run that ran out of points ended: an FMU ended it, or it completed.
+    fn end_reason(&self) -> EndReason {
+        match &self.ended {
+            Some(e) => EndReason::EndedByFmu {
+                instance: self.plan.slaves[e.instance].name.clone(),
+                signal: e.signal,
+                time_ns: self.last_point_ns.unwrap_or(e.time_ns),
+                message: e.message.clone(),
+            },
+            None => EndReason::Completed,
+        }
+    }
+
+    /// Terminates the instances (unless the run failed), notes how the run ended in
+    /// the log, and finishes the observers. Called by [`run`](Self::run). Idempotent.
+    pub fn finish(
+        &mut self,
+        observers: &mut [&mut dyn Observer],
+        reason: EndReason,
+    ) -> Result<RunEnd> {
+        let end = RunEnd {
+            reason: reason.clone(),
+            points: self.points,
+            last_time_ns: self.last_point_ns,
+        };
+        let note_time_ns = self.last_point_ns.unwrap_or_else(|| self.time_ns());
+        if self.finished {
+            return Ok(end);
+        }
+        self.finished = true;
+        self.phase = Phase::Ended;
+        let mut first_error = None;
+        if !matches!(reason, EndReason::Failed(_)) {
+            for instance in &mut self.instances {
+                if let Err(e) = instance.terminate() {
+                    first_error.get_or_insert(e.into());
+                }
+            }
+        }
+        if let Err(e) = self.forward_logs(observers, note_time_ns) {
+            first_error.get_or_insert(e);
+        }
+        let note = match &reason {
+            EndReason::Completed | EndReason::StoppedByObserver => None,
+            EndReason::EndedByFmu { .. } => Some((Status::Ok, format!("run ended: {reason}"))),
+            EndReason::Interrupted => Some((
+                Status::Warning,
+                format!(
+                    "interrupted: stopped after t = {} s",
+                    crate::time::format_seconds(note_time_ns)
+                ),
+            )),
+            EndReason::Failed(message) => Some((Status::Error, format!("run stopped: {message}"))),
+        };
+        if let Some((status, message)) = note {
+            let message = LogMessage {
+                status,
+                category: "cosim".to_string(),
+                message,
+            };
+            let entry = LogEntry {
+                time_ns: note_time_ns,
+                instance: "cosim",
+                message: &message,
+            };
+            for o in observers.iter_mut() {
+                if let Err(e) = o.log(&entry) {
+                    first_error.get_or_insert(e);
+                }
+            }
+        }
+        for o in observers.iter_mut() {
+            if let Err(e) = o.finish(&end) {
+                first_error.get_or_insert(e);
+            }
+        }
+        match first_error {
+            Some(e) => Err(e),
+            None => Ok(end),
+        }
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn at_time(error: Error, time_ns: i64) -> Error {
+    error.at_time(time_ns)
+}
+
+/// The end of the run an FMU asked for in its step from `t_k` to `t_next`: at its
+/// last successful time (between the two, within a microsecond of either that point;
+/// `t_next` if it cannot say). Off the path of every step.
+#[cold]
+#[inline(never)]
+fn ended_by_fmu(
+    signal: &'static str,
+    last_successful_time: Option<f64>,
+    message: String,
+    index: usize,
+    t_k: i64,
+    t_next: i64,
+) -> EndedBy {
+    let time_ns = match last_successful_time {
+        Some(t) if t.is_finite() => {
+            let ns = (t * crate::time::NANOS_PER_SECOND as f64).round();
+            // Within a microsecond of a grid point is that point.
+            let ns = ns.clamp(t_k as f64, t_next as f64) as i64;
+            if t_next - ns < 1_000 {
+                t_next
+            } else if ns - t_k < 1_000 {
+                t_k
+            } else {
+                ns
+            }
+        }
+        _ => t_next,
+    };
+    EndedBy {
+        instance: index,
+        time_ns,
+        message,
+        signal,
+        point_pending: true,
+    }
+}
