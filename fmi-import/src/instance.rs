@@ -93,6 +93,8 @@ pub struct Instance {
     handle: NonNull<c_void>,
     name: String,
     interface: Interface,
+    /// The standard's call names (cached: they are needed on every call).
+    names: &'static Names,
     state: State,
     experiment: Experiment,
     scratch: Scratch,
@@ -120,12 +122,18 @@ macro_rules! numeric_accessors {
             #[doc = concat!("Gets `vrs` into `out` (`", stringify!($kind), "`; all elements).")]
             #[inline]
             pub fn $get(&mut self, vrs: &[u32], out: &mut [$t]) -> Result<(), Error> {
+                if vrs.is_empty() {
+                    return Ok(());
+                }
                 self.get_numeric(ValueKind::$kind, vrs, out.as_mut_ptr().cast(), out.len())
             }
 
             #[doc = concat!("Sets `vrs` from `values` (`", stringify!($kind), "`; all elements).")]
             #[inline]
             pub fn $set(&mut self, vrs: &[u32], values: &[$t]) -> Result<(), Error> {
+                if vrs.is_empty() {
+                    return Ok(());
+                }
                 self.set_numeric(ValueKind::$kind, vrs, values.as_ptr().cast(), values.len())
             }
         )*
@@ -186,6 +194,7 @@ impl Instance {
             handle,
             name: name.to_string(),
             interface,
+            names,
             state: State::Instantiated,
             experiment: Experiment::default(),
             scratch: Scratch::default(),
@@ -228,7 +237,7 @@ impl Instance {
 
     #[inline]
     fn names(&self) -> &'static Names {
-        self.library.standard().names()
+        self.names
     }
 
     #[inline]
@@ -610,7 +619,6 @@ impl Instance {
 
     numeric_accessors! {
         get_float32, set_float32, f32, Float32;
-        get_float64, set_float64, f64, Float64;
         get_int8, set_int8, i8, Int8;
         get_uint8, set_uint8, u8, UInt8;
         get_int16, set_int16, i16, Int16;
@@ -621,14 +629,45 @@ impl Instance {
         get_uint64, set_uint64, u64, UInt64;
     }
 
+    /// Gets Float64 values (FMI 2.0: Real; all elements).
+    #[inline]
+    pub fn get_float64(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), Error> {
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        // SAFETY: a live instance; the buffers hold the counts passed.
+        self.call(self.names.get_float64, |s, c| unsafe {
+            s.get_float64(c, vrs, out)
+        })
+    }
+
+    /// Sets Float64 values (FMI 2.0: Real; all elements).
+    #[inline]
+    pub fn set_float64(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), Error> {
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        // SAFETY: a live instance; the buffers hold the counts passed.
+        self.call(self.names.set_float64, |s, c| unsafe {
+            s.set_float64(c, vrs, values)
+        })
+    }
+
     /// Gets Booleans (all elements).
     #[inline]
     pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<(), Error> {
+        if vrs.is_empty() {
+            return Ok(());
+        }
         self.get_numeric(ValueKind::Boolean, vrs, out.as_mut_ptr().cast(), out.len())
     }
 
     /// Sets Booleans (all elements).
+    #[inline]
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), Error> {
+        if vrs.is_empty() {
+            return Ok(());
+        }
         self.set_numeric(
             ValueKind::Boolean,
             vrs,
@@ -638,11 +677,15 @@ impl Instance {
     }
 
     /// Gets strings (all elements), copying each before the next call can free it.
+    #[inline]
     pub fn get_string(&mut self, vrs: &[u32], out: &mut [String]) -> Result<(), Error> {
         if vrs.is_empty() {
             return Ok(());
         }
+        self.read_strings(vrs, out)
+    }
 
+    fn read_strings(&mut self, vrs: &[u32], out: &mut [String]) -> Result<(), Error> {
         let mut pointers = std::mem::take(&mut self.scratch.strings);
         pointers.clear();
         pointers.resize(out.len(), std::ptr::null());

@@ -571,6 +571,12 @@ impl Fmu {
         logging_on: bool,
     ) -> Result<Instance> {
         let md = &self.model_description;
+        if interface == Interface::CoSimulation && md.co_simulation.is_none() {
+            return Err(Error::Unsupported {
+                fmu: self.path.clone(),
+                reason: "the FMU does not declare Co-Simulation (no <CoSimulation> element)".into(),
+            });
+        }
         if interface == Interface::ModelExchange {
             let unsupported = |reason: String| Error::Unsupported {
                 fmu: self.path.clone(),

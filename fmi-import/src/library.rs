@@ -9,9 +9,9 @@ use std::sync::OnceLock;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::Interface;
-use crate::standard::fmi2::{self, Fmi2};
-use crate::standard::fmi3::{self, Fmi3};
-use crate::standard::{Bind, Standard, Tables, Uniform, UniformMe};
+use crate::standard::fmi2::Fmi2;
+use crate::standard::fmi3::Fmi3;
+use crate::standard::{Standard, Tables, Uniform, UniformMe};
 
 /// Why a library could not be loaded.
 pub(crate) enum LoadFailure {
@@ -72,20 +72,15 @@ impl Library {
         // only unloaded after the last instance, which holds an `Arc<Library>`).
         let standard: Box<dyn Standard> = unsafe {
             if fmi3 {
-                Box::new(Fmi3(Tables::new(
-                    fmi3::Common::bind(&library).map_err(missing)?,
-                )))
+                Box::new(Fmi3(
+                    Tables::load(&library, co_simulation).map_err(missing)?,
+                ))
             } else {
-                Box::new(Fmi2(Tables::new(
-                    fmi2::Common::bind(&library).map_err(missing)?,
-                )))
+                Box::new(Fmi2(
+                    Tables::load(&library, co_simulation).map_err(missing)?,
+                ))
             }
         };
-        if co_simulation {
-            standard
-                .bind(&library, Interface::CoSimulation)
-                .map_err(LoadFailure::MissingSymbol)?;
-        }
         Ok(Library {
             uniform: standard.uniform(),
             uniform_me: OnceLock::new(),

@@ -149,6 +149,26 @@ impl super::Standard for Fmi2 {
         unsafe { (self.0.common.enter_initialization_mode)(c) }
     }
 
+    #[inline]
+    unsafe fn get_float64(&self, c: Handle, vrs: &[u32], out: &mut [f64]) -> i32 {
+        assert_eq!(
+            vrs.len(),
+            out.len(),
+            "FMI 2.0 gets one value per value reference"
+        );
+        unsafe { (self.0.common.get_real)(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) }
+    }
+
+    #[inline]
+    unsafe fn set_float64(&self, c: Handle, vrs: &[u32], values: &[f64]) -> i32 {
+        assert_eq!(
+            vrs.len(),
+            values.len(),
+            "FMI 2.0 sets one value per value reference"
+        );
+        unsafe { (self.0.common.set_real)(c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+    }
+
     unsafe fn get_values(&self, c: Handle, kind: ValueKind, b: Buffer<*mut c_void>) -> Option<i32> {
         assert_eq!(
             b.vrs.len(),

@@ -165,6 +165,18 @@ impl super::Standard for Fmi3 {
     }
 
     #[inline]
+    unsafe fn get_float64(&self, c: Handle, vrs: &[u32], out: &mut [f64]) -> i32 {
+        let f = self.0.common.get_float64;
+        unsafe { f(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr(), out.len()) }
+    }
+
+    #[inline]
+    unsafe fn set_float64(&self, c: Handle, vrs: &[u32], values: &[f64]) -> i32 {
+        let f = self.0.common.set_float64;
+        unsafe { f(c, vrs.as_ptr(), vrs.len(), values.as_ptr(), values.len()) }
+    }
+
+    #[inline]
     unsafe fn get_values(&self, c: Handle, kind: ValueKind, b: Buffer<*mut c_void>) -> Option<i32> {
         let (f, vrs) = (&self.0.common, b.vrs);
         macro_rules! get {

@@ -197,6 +197,14 @@ pub(crate) trait Standard: Send + Sync {
     /// Enters initialization mode (FMI 3.0 with the experiment).
     unsafe fn enter_initialization_mode(&self, c: Handle, e: &Experiment) -> i32;
 
+    /// Gets Float64 (FMI 2.0: Real) values, one per value reference for FMI 2.0: the
+    /// path of every exchange, kept apart from [`get_values`](Self::get_values) so that
+    /// it needs no dispatch on the kind.
+    unsafe fn get_float64(&self, c: Handle, vrs: &[u32], out: &mut [f64]) -> i32;
+
+    /// Sets Float64 values, as [`get_float64`](Self::get_float64).
+    unsafe fn set_float64(&self, c: Handle, vrs: &[u32], values: &[f64]) -> i32;
+
     /// Gets values of `kind` (a number, Boolean or String: `values` holds `n` of its C
     /// type, `bool`, or `const char *`); `None` when the standard has no such type.
     unsafe fn get_values(&self, c: Handle, kind: ValueKind, b: Buffer<*mut c_void>) -> Option<i32>;
@@ -286,56 +294,70 @@ macro_rules! bound_table {
 }
 pub(crate) use bound_table;
 
-/// The bound tables of one standard: the common functions (`C`) from load, the
-/// Co-Simulation (`S`) and Model Exchange (`M`) ones once bound.
+/// The bound tables of one standard: the common functions (`C`) and, for an FMU that
+/// declares it, the Co-Simulation ones (`S`) from load; the Model Exchange ones (`M`)
+/// once bound.
 pub(crate) struct Tables<C, S, M> {
     pub common: C,
-    co_simulation: OnceLock<S>,
+    co_simulation: Option<S>,
     model_exchange: OnceLock<M>,
 }
 
-impl<C, S, M> Tables<C, S, M> {
-    pub(crate) fn new(common: C) -> Self {
-        Tables {
-            common,
-            co_simulation: OnceLock::new(),
-            model_exchange: OnceLock::new(),
+impl<C: Bind, S: Bind, M: Bind> Tables<C, S, M> {
+    /// Binds the common functions and, if `co_simulation`, the Co-Simulation ones.
+    ///
+    /// # Safety
+    /// The library's symbols have the standard's signatures, and it stays loaded while
+    /// the tables are used.
+    pub(crate) unsafe fn load(
+        library: &libloading::Library,
+        co_simulation: bool,
+    ) -> Result<Self, &'static str> {
+        // SAFETY: as the caller asserts.
+        unsafe {
+            Ok(Tables {
+                common: C::bind(library)?,
+                co_simulation: if co_simulation {
+                    Some(S::bind(library)?)
+                } else {
+                    None
+                },
+                model_exchange: OnceLock::new(),
+            })
         }
     }
 
-    #[inline]
-    pub(crate) fn co_simulation(&self) -> Option<&S> {
-        self.co_simulation.get()
-    }
-
-    #[inline]
-    pub(crate) fn model_exchange(&self) -> Option<&M> {
-        self.model_exchange.get()
-    }
-}
-
-impl<C, S: Bind, M: Bind> Tables<C, S, M> {
-    /// Binds the table of `interface` unless it is bound already.
+    /// Binds the table of `interface` unless it is bound already: Model Exchange now,
+    /// Co-Simulation at load, if at all.
     pub(crate) fn bind(
         &self,
         library: &libloading::Library,
         interface: Interface,
     ) -> Result<(), &'static str> {
-        fn once<T: Bind>(
-            cell: &OnceLock<T>,
-            library: &libloading::Library,
-        ) -> Result<(), &'static str> {
-            if cell.get().is_none() {
-                // SAFETY: the library's symbols have their standard's signatures (the
-                // premise of loading it), and it stays loaded while instances exist.
-                let _ = cell.set(unsafe { T::bind(library)? });
-            }
-            Ok(())
-        }
         match interface {
-            Interface::CoSimulation => once(&self.co_simulation, library),
-            Interface::ModelExchange => once(&self.model_exchange, library),
+            Interface::CoSimulation => Ok(()),
+            Interface::ModelExchange => {
+                if self.model_exchange.get().is_none() {
+                    // SAFETY: the library's symbols have their standard's signatures
+                    // (the premise of loading it), and it stays loaded while
+                    // instances exist.
+                    let _ = self.model_exchange.set(unsafe { M::bind(library)? });
+                }
+                Ok(())
+            }
         }
+    }
+}
+
+impl<C, S, M> Tables<C, S, M> {
+    #[inline]
+    pub(crate) fn co_simulation(&self) -> Option<&S> {
+        self.co_simulation.as_ref()
+    }
+
+    #[inline]
+    pub(crate) fn model_exchange(&self) -> Option<&M> {
+        self.model_exchange.get()
     }
 }
 
