@@ -815,6 +815,23 @@ macro_rules! by_kind {
     };
 }
 
+/// Reads the elements of a kind that owns its data (String, Binary) into `items`:
+/// each buffer is taken out (`take`), read into by `read`, and put back (`wrap`), so
+/// that its allocation is reused.
+fn read_owned<T>(
+    items: &mut [Value],
+    take: impl Fn(&mut Value) -> T,
+    wrap: impl Fn(T) -> Value,
+    read: impl FnOnce(&mut [T]) -> Result<(), Error>,
+) -> Result<(), Error> {
+    let mut buffers: Vec<T> = items.iter_mut().map(take).collect();
+    let result = read(&mut buffers);
+    for (item, b) in items.iter_mut().zip(buffers) {
+        *item = wrap(b);
+    }
+    result
+}
+
 /// Reads all elements of one variable of a number kind into `value`, through a stack
 /// buffer for scalars and small arrays.
 macro_rules! get_numeric {
@@ -890,36 +907,24 @@ impl Instance {
             _ => {}
         }
         by_kind! { kind, get_numeric!(self, vr, value),
-            ValueKind::String => {
-                let items = elements_mut(value);
-                let mut strings: Vec<String> = items
-                    .iter_mut()
-                    .map(|v| match v {
-                        Value::String(s) => std::mem::take(s),
-                        _ => String::new(),
-                    })
-                    .collect();
-                let result = self.get_string(&[vr], &mut strings);
-                for (item, s) in items.iter_mut().zip(strings) {
-                    *item = Value::String(s);
-                }
-                result
-            }
-            ValueKind::Binary => {
-                let items = elements_mut(value);
-                let mut bytes: Vec<Vec<u8>> = items
-                    .iter_mut()
-                    .map(|v| match v {
-                        Value::Binary(b) => std::mem::take(b),
-                        _ => Vec::new(),
-                    })
-                    .collect();
-                let result = self.get_binary(&[vr], &mut bytes);
-                for (item, b) in items.iter_mut().zip(bytes) {
-                    *item = Value::Binary(b);
-                }
-                result
-            }
+            ValueKind::String => read_owned(
+                elements_mut(value),
+                |v| match v {
+                    Value::String(s) => std::mem::take(s),
+                    _ => String::new(),
+                },
+                Value::String,
+                |strings| self.get_string(&[vr], strings),
+            ),
+            ValueKind::Binary => read_owned(
+                elements_mut(value),
+                |v| match v {
+                    Value::Binary(b) => std::mem::take(b),
+                    _ => Vec::new(),
+                },
+                Value::Binary,
+                |bytes| self.get_binary(&[vr], bytes),
+            ),
         }
     }
 

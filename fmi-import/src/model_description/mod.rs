@@ -192,7 +192,7 @@ pub const MAX_ARRAY_ELEMENTS: usize = 1 << 22;
 pub const MAX_ARRAY_ELEMENTS_IN_TOTAL: usize = 1 << 23;
 
 /// A parsed FMI 2.0 or FMI 3.0 `modelDescription.xml`.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct ModelDescription {
     /// `fmiVersion`: `2.0` or `3.0` (or `2.0.x`, `3.0.x`).
     pub fmi_version: String,
@@ -573,31 +573,12 @@ impl<'a> Parser<'a> {
             reader,
             stack: Vec::new(),
             md: ModelDescription {
-                fmi_version: String::new(),
-                model_name: String::new(),
-                guid: String::new(),
-                description: None,
-                author: None,
-                version: None,
-                generation_tool: None,
-                generation_date_and_time: None,
-                variable_naming_convention: None,
-                co_simulation: None,
-                model_exchange: None,
-                scheduled_execution: None,
-                unit_definitions: Vec::new(),
-                log_categories: Vec::new(),
-                default_experiment: None,
                 // Every variable has a `valueReference` (and little else does): a
                 // cheap count that spares a large model's table its reallocations.
                 variables: Vec::with_capacity(
                     memchr::memmem::find_iter(xml.as_bytes(), "valueReference=").count(),
                 ),
-                outputs: Vec::new(),
-                derivatives: Vec::new(),
-                initial_unknowns: Vec::new(),
-                event_indicators: Vec::new(),
-                aliases: Vec::new(),
+                ..ModelDescription::default()
             },
             seen_root: false,
             seen_model_variables: false,

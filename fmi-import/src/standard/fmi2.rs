@@ -21,7 +21,7 @@ use fmi2::ffi::{
 };
 
 use super::{
-    Buffer, EventInfo, FMI2_NAMES, Handle, InstantiateArgs, Instantiated, Names, Seeds,
+    EventInfo, FMI2_NAMES, Handle, In, InstantiateArgs, Instantiated, Names, Out, Seeds,
     StateHandle, StepFlags, Tables, Uniform, UniformMe, string_from, uniform, uniform_me,
     with_table,
 };
@@ -169,7 +169,7 @@ impl super::Standard for Fmi2 {
         unsafe { (self.0.common.set_real)(c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
     }
 
-    unsafe fn get_values(&self, c: Handle, kind: ValueKind, b: Buffer<*mut c_void>) -> Option<i32> {
+    unsafe fn get_values(&self, c: Handle, kind: ValueKind, b: Out) -> Option<i32> {
         assert_eq!(
             b.vrs.len(),
             b.n,
@@ -195,12 +195,7 @@ impl super::Standard for Fmi2 {
         })
     }
 
-    unsafe fn set_values(
-        &self,
-        c: Handle,
-        kind: ValueKind,
-        b: Buffer<*const c_void>,
-    ) -> Option<i32> {
+    unsafe fn set_values(&self, c: Handle, kind: ValueKind, b: In) -> Option<i32> {
         assert_eq!(
             b.vrs.len(),
             b.n,

@@ -10,7 +10,7 @@ use std::path::Path;
 use fmi3::ffi::{fmi3Status, fmi3String};
 
 use super::{
-    Buffer, EventInfo, FMI3_NAMES, Handle, InstantiateArgs, Instantiated, Names, Seeds,
+    EventInfo, FMI3_NAMES, Handle, In, InstantiateArgs, Instantiated, Names, Out, Seeds,
     StateHandle, StepFlags, Tables, Uniform, UniformMe, string_from, uniform, uniform_me,
     with_table,
 };
@@ -177,7 +177,7 @@ impl super::Standard for Fmi3 {
     }
 
     #[inline]
-    unsafe fn get_values(&self, c: Handle, kind: ValueKind, b: Buffer<*mut c_void>) -> Option<i32> {
+    unsafe fn get_values(&self, c: Handle, kind: ValueKind, b: Out) -> Option<i32> {
         let (f, vrs) = (&self.0.common, b.vrs);
         macro_rules! get {
             ($get:ident, $set:ident, $t:ty) => {
@@ -188,12 +188,7 @@ impl super::Standard for Fmi3 {
     }
 
     #[inline]
-    unsafe fn set_values(
-        &self,
-        c: Handle,
-        kind: ValueKind,
-        b: Buffer<*const c_void>,
-    ) -> Option<i32> {
+    unsafe fn set_values(&self, c: Handle, kind: ValueKind, b: In) -> Option<i32> {
         let (f, vrs) = (&self.0.common, b.vrs);
         macro_rules! set {
             ($get:ident, $set:ident, $t:ty) => {

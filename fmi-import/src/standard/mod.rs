@@ -149,6 +149,12 @@ pub(crate) struct Buffer<'a, P> {
     pub n: usize,
 }
 
+/// A buffer to get values into.
+pub(crate) type Out<'a> = Buffer<'a, *mut c_void>;
+
+/// A buffer of values to set.
+pub(crate) type In<'a> = Buffer<'a, *const c_void>;
+
 /// The seeds of a directional derivative: the partial derivatives of the `unknowns`
 /// with respect to the `knowns` times `seed`.
 pub(crate) struct Seeds<'a> {

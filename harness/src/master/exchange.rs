@@ -178,17 +178,6 @@ pub(super) fn check_finite(
     }
 }
 
-/// Reads the source of a connection into the record without setting its target.
-pub(super) fn read_source(
-    instances: &mut [Instance],
-    slaves: &[Slave],
-    values: &mut [Vec<Value>],
-    e: &Exchange,
-    time_ns: i64,
-) -> Result<()> {
-    read_output(&mut instances[e.from], &slaves[e.from], values, e, time_ns)
-}
-
 /// The error for an output that is not a finite number.
 #[cold]
 #[inline(never)]

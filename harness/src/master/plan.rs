@@ -368,25 +368,8 @@ pub(super) fn source_description(source: &CheckedSource) -> ModelDescription {
                 .map(|n| n.to_string_lossy().into_owned())
                 .unwrap_or_default()
         ),
-        guid: String::new(),
-        description: None,
-        author: None,
-        version: None,
-        generation_tool: None,
-        generation_date_and_time: None,
-        variable_naming_convention: None,
-        co_simulation: None,
-        model_exchange: None,
-        scheduled_execution: None,
-        unit_definitions: Vec::new(),
-        log_categories: Vec::new(),
-        default_experiment: None,
         variables,
-        outputs: Vec::new(),
-        derivatives: Vec::new(),
-        initial_unknowns: Vec::new(),
-        event_indicators: Vec::new(),
-        aliases: Vec::new(),
+        ..ModelDescription::default()
     }
 }
 

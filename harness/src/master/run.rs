@@ -2,7 +2,7 @@
 //! exchange, record and step, and the end of the run.
 
 use super::exchange::{
-    batched_exchange, check_finite, exchange_one, prepare, read_batches, read_source, set_one,
+    batched_exchange, check_finite, exchange_one, prepare, read_batches, read_output, set_one,
 };
 use super::{EndedBy, Phase, Simulation};
 use crate::error::{Error, Result};
@@ -158,13 +158,9 @@ impl Simulation {
                 // An instance that ended the run takes no more inputs; what feeds
                 // it is still read, for the record.
                 for e in &g.connections {
-                    read_source(
-                        &mut self.instances,
-                        &self.plan.slaves,
-                        &mut self.values,
-                        e,
-                        time_ns,
-                    )?;
+                    let (instance, slave) =
+                        (&mut self.instances[e.from], &self.plan.slaves[e.from]);
+                    read_output(instance, slave, &mut self.values, e, time_ns)?;
                 }
                 continue;
             }
