@@ -90,6 +90,7 @@ impl<'a> Parser<'a> {
                     can_serialize_fmu_state: attrs.bool("canSerializeFMUState")?,
                     provides_directional_derivative: attrs
                         .bool("providesDirectionalDerivatives")?,
+                    needs_completed_integrator_step: attrs.bool("needsCompletedIntegratorStep")?,
                 });
             }
             ("fmiModelDescription", "ScheduledExecution") => {
@@ -336,7 +337,10 @@ impl<'a> Parser<'a> {
                     self.md.derivatives.push(unknown);
                 }
                 StructureList::InitialUnknown => self.md.initial_unknowns.push(unknown),
-                StructureList::EventIndicator => self.md.event_indicators.push(unknown),
+                StructureList::EventIndicator => {
+                    self.md.event_indicators.push(unknown);
+                    self.md.number_of_event_indicators = self.md.event_indicators.len();
+                }
             }
         }
         Ok(self.md)

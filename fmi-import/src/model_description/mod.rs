@@ -147,6 +147,10 @@ pub struct ModelExchange {
     pub can_serialize_fmu_state: bool,
     /// `providesDirectionalDerivative`.
     pub provides_directional_derivative: bool,
+    /// Whether `CompletedIntegratorStep` must be called after every integrator step
+    /// (FMI 2.0: not `completedIntegratorStepNotNeeded`; FMI 3.0:
+    /// `needsCompletedIntegratorStep`).
+    pub needs_completed_integrator_step: bool,
 }
 
 /// `<DefaultExperiment>`.
@@ -237,6 +241,9 @@ pub struct ModelDescription {
     pub initial_unknowns: Vec<Unknown>,
     /// FMI 3.0 `<EventIndicator>`s.
     pub event_indicators: Vec<Unknown>,
+    /// How many event indicators Model Exchange has: FMI 2.0's
+    /// `numberOfEventIndicators`, FMI 3.0's `<EventIndicator>` count.
+    pub number_of_event_indicators: usize,
     /// FMI 3.0 `<Alias>` names, each with the index of its variable. A scenario may
     /// name a variable by an alias ([`variable`](Self::variable)); it is recorded
     /// once, under its own name.
@@ -732,6 +739,8 @@ impl<'a> Parser<'a> {
                     can_get_and_set_fmu_state: attrs.bool("canGetAndSetFMUstate")?,
                     can_serialize_fmu_state: attrs.bool("canSerializeFMUstate")?,
                     provides_directional_derivative: attrs.bool("providesDirectionalDerivative")?,
+                    needs_completed_integrator_step: !attrs
+                        .bool("completedIntegratorStepNotNeeded")?,
                 });
             }
             ("TypeDefinitions", "SimpleType") => {
@@ -828,6 +837,10 @@ impl<'a> Parser<'a> {
         self.md.generation_tool = attrs.string("generationTool");
         self.md.generation_date_and_time = attrs.string("generationDateAndTime");
         self.md.variable_naming_convention = attrs.string("variableNamingConvention");
+        if !self.fmi3 {
+            self.md.number_of_event_indicators =
+                attrs.u32("numberOfEventIndicators")?.unwrap_or(0) as usize;
+        }
         Ok(())
     }
 
