@@ -111,7 +111,7 @@ fn installed(name: &str) -> bool {
 
 /// Installs those of `packages` that are missing with `apt-get install`, updating the
 /// package lists first if apt cannot install them from the lists it has.
-fn ensure_system_packages(packages: &[&str], purpose: &str) -> Result {
+pub(crate) fn ensure_system_packages(packages: &[&str], purpose: &str) -> Result {
     let missing: Vec<&str> = packages.iter().copied().filter(|p| !installed(p)).collect();
     if missing.is_empty() {
         return Ok(());

@@ -673,7 +673,12 @@ fn python_venv() -> Result<PathBuf> {
     Ok(python)
 }
 
+/// What the workspace's build needs besides Rust and a C compiler: `ode-solver` builds
+/// SUNDIALS CVODE from source with CMake, and binds it with bindgen, which loads libclang.
+const BUILD_PACKAGES: [&str; 2] = ["cmake", "libclang-dev"];
+
 fn run_all_tests() -> Result {
+    cross::ensure_system_packages(&BUILD_PACKAGES, "building SUNDIALS CVODE for ode-solver")?;
     run(
         cargo().args(["fmt", "--all", "--check"]),
         "cargo fmt --check",
