@@ -118,6 +118,7 @@ impl CvodeOptions {
 /// start point and stays so.
 pub struct Cvode {
     raw: Raw,
+    rtol: f64,
     states: usize,
     indicators: usize,
     started: bool,
@@ -521,6 +522,7 @@ impl Cvode {
 
         Ok(Cvode {
             raw,
+            rtol: options.rtol,
             states,
             indicators,
             started: false,
@@ -531,6 +533,22 @@ impl Cvode {
             root_evals: 0,
             resets: 0,
         })
+    }
+
+    /// Replaces the absolute tolerances, one per state, keeping the relative one: for an
+    /// FMU whose nominal values changed at an event (fmusim and FMPy recompute the
+    /// vector there but never hand it to CVODE again, so theirs keep the first ones).
+    /// Takes effect from the next step; refused like those of [`CvodeOptions`].
+    pub fn set_absolute_tolerances(&mut self, atol: &[f64]) -> Result<(), SetupError> {
+        CvodeOptions::new(self.rtol, atol.to_vec()).validate(self.states)?;
+        if self.states == 0 {
+            return Ok(());
+        }
+        let abstol = self.raw.abstol;
+        self.raw.data_mut(abstol).copy_from_slice(atol);
+        // SAFETY: `mem` and `abstol` are live; CVODE copies the vector.
+        let flag = unsafe { sun::CVodeSVtolerances(self.raw.mem, self.rtol, self.raw.abstol) };
+        self.raw.call("CVodeSVtolerances", flag)
     }
 
     /// The CVODE counters since the last `CVodeReInit`.

@@ -19,6 +19,11 @@
 //!    [`Solver::state`] is then the state at [`Solver::time`]. Neither solver ever
 //!    evaluates the system beyond `t_stop`.
 //!
+//! The system's last evaluation may have been at a trial point (a Newton iterate, a
+//! difference quotient, a root search): after `integrate_to`, an FMU's states and time
+//! are to be set from [`Solver::state`] and [`Solver::time`], as fmusim does after its
+//! solver step.
+//!
 //! Every value the system returns is checked: a non-finite derivative or indicator is
 //! an error naming the state or indicator and the time. An error of the system itself
 //! comes back as [`SolveError::System`] with the system's own error inside, and a panic

@@ -398,6 +398,34 @@ fn tolerances_from_nominals_are_fmusims() {
 }
 
 #[test]
+fn absolute_tolerances_can_change_between_calls() {
+    let mut solver = cvode(1, 0, 1e-4);
+    solver.reset(0.0, &[1.0]).unwrap();
+    solver.integrate_to(&mut Decay, 1.0).unwrap();
+    let loose = solver.stats().steps;
+    assert_eq!(
+        solver.set_absolute_tolerances(&[0.0]),
+        Err(SetupError::AbsoluteTolerance {
+            index: 0,
+            value: 0.0
+        })
+    );
+    assert_eq!(
+        solver.set_absolute_tolerances(&[1e-4, 1e-4]),
+        Err(SetupError::AbsoluteToleranceCount { states: 1, got: 2 })
+    );
+    solver.set_absolute_tolerances(&[1e-12]).unwrap();
+    solver.reset(0.0, &[1.0]).unwrap();
+    solver.integrate_to(&mut Decay, 1.0).unwrap();
+    // rtol 1e-4 still rules near x = 1, but atol 1e-12 asks for more steps.
+    assert!(
+        solver.stats().steps - loose > loose,
+        "{loose} then {:?}",
+        solver.stats()
+    );
+}
+
+#[test]
 fn bad_starts_and_stops_are_refused() {
     let mut solver = cvode(1, 0, 1e-6);
     assert!(matches!(
