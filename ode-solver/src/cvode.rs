@@ -158,6 +158,12 @@ struct Raw {
     n: usize,
 }
 
+// SAFETY: `Raw` owns every SUNDIALS object it points to (nothing else holds them), and
+// serial CVODE keeps no thread-local or thread-bound state (no threads, no TLS in the
+// serial vector, dense matrix or dense solver), so the whole set may move to another
+// thread. It is not Sync: the message slot is a RefCell, and CVODE is not reentrant.
+unsafe impl Send for Raw {}
+
 impl Drop for Raw {
     fn drop(&mut self) {
         // SAFETY: each pointer is null or was returned by its SUNDIALS constructor and

@@ -516,3 +516,18 @@ fn a_failure_at_a_trial_state_is_reported() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn a_solver_can_move_to_another_thread() {
+    fn send<T: Send>(_: &T) {}
+    let mut solver = cvode(1, 0, 1e-8);
+    send(&solver);
+    let solver = std::thread::spawn(move || {
+        solver.reset(0.0, &[1.0]).unwrap();
+        solver.integrate_to(&mut Decay, 1.0).unwrap();
+        solver
+    })
+    .join()
+    .unwrap();
+    assert!((solver.state()[0] - (-1.0f64).exp()).abs() < 1e-6);
+}
