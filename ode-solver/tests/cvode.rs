@@ -67,7 +67,9 @@ fn van_der_pol_agrees_with_a_tight_tolerance_run() {
         .abs()
         .max((tight[1] - VAN_DER_POL_20[1]).abs());
     assert!(reference_error < 1e-8, "{tight:?} vs {VAN_DER_POL_20:?}");
-    for (rtol, bound) in [(1e-6, 1e-3), (1e-8, 1e-5)] {
+    // Measured: 5.4e-6 at rtol 1e-6, 2.5e-6 at 1e-8 (a global error over 20 s of a
+    // limit cycle, where the phase error accumulates).
+    for (rtol, bound) in [(1e-6, 5e-5), (1e-8, 1e-5)] {
         let x = van_der_pol(rtol);
         let error = (x[0] - tight[0]).abs().max((x[1] - tight[1]).abs());
         assert!(
