@@ -176,6 +176,29 @@ struct RunArgs {
         allow_hyphen_values = true
     )]
     at: Option<String>,
+    /// Run the FMU (one on its own) through this interface: `co-simulation` or
+    /// `model-exchange` [default: Co-Simulation where the FMU has it, else Model
+    /// Exchange].
+    #[arg(long, value_name = "NAME", value_parser = ["co-simulation", "model-exchange"])]
+    interface: Option<String>,
+    /// The Model Exchange solver: `euler` (fixed step) or `cvode` (SUNDIALS CVODE: BDF,
+    /// root finding on the event indicators) [default: cvode].
+    #[arg(long, value_name = "NAME", value_parser = ["euler", "cvode"])]
+    solver: Option<String>,
+    /// Euler's step, seconds [default: the communication step].
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    solver_step: Option<String>,
+    /// CVODE's relative tolerance [default: the FMU's DefaultExperiment tolerance,
+    /// else 1e-5].
+    #[arg(long, value_name = "R", allow_hyphen_values = true)]
+    rtol: Option<String>,
+    /// CVODE's absolute tolerance, for every state [default: rtol times each state's
+    /// nominal value].
+    #[arg(long, value_name = "A", allow_hyphen_values = true)]
+    atol: Option<String>,
+    /// CVODE's largest step, seconds [default: the communication step].
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    max_step: Option<String>,
     /// Continue a run from a state file of `--save-state`: its scenario (a scenario
     /// or --set/--stop-time/--step given as well must match it), from the saved
     /// point on; the MCAP holds the points from there.
@@ -221,6 +244,9 @@ fn run_target(args: &RunArgs) -> Result<RunTarget> {
             for name in &args.record {
                 scenario.record.push(bare_name(name, &instance, &md));
             }
+            if let Some(entry) = scenario.fmus.get_mut(&instance) {
+                apply_solver_args(args, entry)?;
+            }
             scenario
         }
         (Some(path), _) => {
@@ -248,6 +274,17 @@ fn run_target(args: &RunArgs) -> Result<RunTarget> {
         (None, None) => an_choi::scenario::builtin(),
     };
     if !fmu {
+        if let Some(option) = solver_arg_given(args) {
+            return Err(Error::Argument {
+                option,
+                value: "(given)".to_string(),
+                message: "sets how one FMU run on its own is run (`cosim run MODEL.fmu`); in a \
+                          scenario, set interface, solver, solver_step, rtol, atol and max_step \
+                          in the instance's [fmus.<name>] table"
+                    .to_string(),
+            }
+            .into());
+        }
         if let Some(file) = &args.input_file {
             return Err(Error::Argument {
                 option: "--input-file",
@@ -284,6 +321,58 @@ fn run_target(args: &RunArgs) -> Result<RunTarget> {
         inputs.push(("the state file of --resume".to_string(), file.clone()));
     }
     Ok(RunTarget { scenario, inputs })
+}
+
+/// The first Model Exchange option given, if any.
+fn solver_arg_given(args: &RunArgs) -> Option<&'static str> {
+    [
+        ("--interface", args.interface.is_some()),
+        ("--solver", args.solver.is_some()),
+        ("--solver-step", args.solver_step.is_some()),
+        ("--rtol", args.rtol.is_some()),
+        ("--atol", args.atol.is_some()),
+        ("--max-step", args.max_step.is_some()),
+    ]
+    .into_iter()
+    .find_map(|(option, given)| given.then_some(option))
+}
+
+/// The Model Exchange options of `cosim run MODEL.fmu` into the FMU's entry; the
+/// scenario check refuses bad values (and solver options for Co-Simulation) before
+/// anything runs.
+fn apply_solver_args(args: &RunArgs, entry: &mut harness::scenario::FmuEntry) -> Result<()> {
+    use harness::scenario::{InterfaceChoice, SolverKind};
+    let number = |option: &'static str, text: &Option<String>| -> Result<Option<f64>> {
+        text.as_deref()
+            .map(|t| {
+                t.trim().parse::<f64>().map_err(|_| {
+                    Error::Argument {
+                        option,
+                        value: t.to_string(),
+                        message: "not a number".to_string(),
+                    }
+                    .into()
+                })
+            })
+            .transpose()
+    };
+    if let Some(name) = &args.interface {
+        entry.interface = Some(match name.as_str() {
+            "model-exchange" => InterfaceChoice::ModelExchange,
+            _ => InterfaceChoice::CoSimulation,
+        });
+    }
+    if let Some(name) = &args.solver {
+        entry.solver = Some(match name.as_str() {
+            "euler" => SolverKind::Euler,
+            _ => SolverKind::Cvode,
+        });
+    }
+    entry.solver_step = number("--solver-step", &args.solver_step)?;
+    entry.rtol = number("--rtol", &args.rtol)?;
+    entry.atol = number("--atol", &args.atol)?;
+    entry.max_step = number("--max-step", &args.max_step)?;
+    Ok(())
 }
 
 /// A variable of a single FMU named on the command line: its bare name, or
@@ -640,6 +729,15 @@ fn run(args: RunArgs) -> Result<RunOutcome> {
         outln!("{s}");
         if let Some(p) = pendulum.as_ref().and_then(PendulumSummaryObserver::summary) {
             outln!("{p}");
+        }
+        for (instance, stats) in simulation.solver_stats() {
+            outln!(
+                "solver:        `{instance}`: {} steps, {} right-hand-side evaluations, {} \
+                 event-indicator evaluations",
+                stats.steps,
+                stats.rhs_evals,
+                stats.root_evals
+            );
         }
     }
     let end = result?;

@@ -395,23 +395,24 @@ impl UnpackedFmu {
     pub fn load(self) -> Result<Fmu> {
         let fmu = self.path.clone();
         let md = &self.model_description;
-        let Some(cs) = &md.co_simulation else {
-            let mut others = Vec::new();
-            if md.model_exchange.is_some() {
-                others.push("Model Exchange");
+        // One binary: Co-Simulation's, else Model Exchange's (an FMU with both and
+        // two binaries runs as Co-Simulation).
+        let identifier = match (&md.co_simulation, &md.model_exchange) {
+            (Some(cs), _) => cs.model_identifier.clone(),
+            (None, Some(me)) => me.model_identifier.clone(),
+            (None, None) => {
+                let reason = if md.scheduled_execution.is_some() {
+                    "not a Co-Simulation or Model Exchange FMU (it supports Scheduled \
+                     Execution only)"
+                } else {
+                    "not a Co-Simulation or Model Exchange FMU (no <CoSimulation> or \
+                     <ModelExchange> element)"
+                };
+                return Err(Error::Unsupported {
+                    fmu,
+                    reason: reason.to_string(),
+                });
             }
-            if md.scheduled_execution.is_some() {
-                others.push("Scheduled Execution");
-            }
-            let reason = if others.is_empty() {
-                "not a Co-Simulation FMU (no <CoSimulation> element)".to_string()
-            } else {
-                format!(
-                    "not a Co-Simulation FMU (it supports {} only)",
-                    others.join(" and ")
-                )
-            };
-            return Err(Error::Unsupported { fmu, reason });
         };
         let fmi3 = md.is_fmi3();
         if fmi3 {
@@ -437,7 +438,7 @@ impl UnpackedFmu {
             }
         }
         let (platform, extension) = (PLATFORM.directory(fmi3), PLATFORM.extension);
-        let member = format!("binaries/{platform}/{}.{extension}", cs.model_identifier);
+        let member = format!("binaries/{platform}/{identifier}.{extension}");
         let binary = self.directory.path().join(&member);
         if !binary.is_file() {
             let others = self.platforms();
@@ -465,8 +466,9 @@ impl UnpackedFmu {
                 symbol,
             },
         };
-        let library =
-            Library::load(&binary, Arc::clone(&directory), fmi3, true).map_err(load_error)?;
+        let co_simulation = md.co_simulation.is_some();
+        let library = Library::load(&binary, Arc::clone(&directory), fmi3, co_simulation)
+            .map_err(load_error)?;
         library
             .standard()
             .check_binary(&member)
@@ -479,7 +481,7 @@ impl UnpackedFmu {
             warnings: self.warnings,
             path: self.path,
             resource_uri: library.standard().resource_location(&resources),
-            model_identifier: cs.model_identifier.clone(),
+            model_identifier: identifier,
             model_description: Arc::new(self.model_description),
             library: Arc::new(library),
         })

@@ -51,6 +51,19 @@ pub enum Error {
         time_ns: i64,
     },
 
+    /// A Model Exchange instance cannot be integrated on: its solver failed, a
+    /// derivative or event indicator is not a finite number, its events do not settle,
+    /// or its next event time is in the past.
+    #[error("{instance}: {message}{}", at_time(Some(*time_ns)))]
+    ModelExchange {
+        /// The instance name.
+        instance: String,
+        /// When, ns.
+        time_ns: i64,
+        /// What happened.
+        message: String,
+    },
+
     /// A signal file (CSV input) cannot be used: its header, or a row, names the
     /// line and column of what is wrong.
     #[error("{}: {message}", path.display())]

@@ -85,5 +85,7 @@ pub use error::{Error, Result};
 pub use import::{Fmu, ModelDescription};
 pub use master::Simulation;
 pub use observer::{CsvWriter, McapWriter, MemoryRecorder, Observer};
+/// The ODE solvers of Model Exchange instances ([`ode_solver`]).
+pub use ode_solver;
 pub use scenario::Scenario;
 pub use summary::{Summary, SummaryObserver};

@@ -61,7 +61,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::import::model_description::MAX_ARRAY_ELEMENTS_IN_TOTAL;
 use crate::import::{
-    Causality, ModelDescription, Value, ValueKind, VarType, Variability, Variable,
+    Causality, Interface, ModelDescription, Value, ValueKind, VarType, Variability, Variable,
 };
 use crate::signals::{ColumnSpec, Interpolation, SignalHeader};
 use crate::time::{self, TimeError};
@@ -129,6 +129,119 @@ pub struct FmuEntry {
     /// Whether to switch the FMU's debug logging on.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub debug_logging: bool,
+    /// The interface to run the FMU through (default: Co-Simulation where the FMU has
+    /// it, Model Exchange otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub interface: Option<InterfaceChoice>,
+    /// `solver`: how a Model Exchange instance is integrated (see
+    /// [`SolverSettings`] for this and the keys below).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub solver: Option<SolverKind>,
+    /// `solver_step`, s: Euler's step.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub solver_step: Option<f64>,
+    /// `rtol`: CVODE's relative tolerance.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rtol: Option<f64>,
+    /// `atol`: CVODE's absolute tolerance, for every state.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub atol: Option<f64>,
+    /// `max_step`, s: CVODE's largest step.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_step: Option<f64>,
+}
+
+impl FmuEntry {
+    /// An entry for the FMU at `path` with nothing else set.
+    pub fn new(path: PathBuf) -> FmuEntry {
+        FmuEntry {
+            path,
+            start: BTreeMap::new(),
+            debug_logging: false,
+            interface: None,
+            solver: None,
+            solver_step: None,
+            rtol: None,
+            atol: None,
+            max_step: None,
+        }
+    }
+
+    /// The Model Exchange keys given, by name, for messages.
+    fn solver_keys(&self) -> Vec<&'static str> {
+        let pairs = [
+            ("solver", self.solver.is_some()),
+            ("solver_step", self.solver_step.is_some()),
+            ("rtol", self.rtol.is_some()),
+            ("atol", self.atol.is_some()),
+            ("max_step", self.max_step.is_some()),
+        ];
+        pairs
+            .into_iter()
+            .filter(|(_, set)| *set)
+            .map(|(key, _)| key)
+            .collect()
+    }
+}
+
+/// The interface an instance runs through: `interface = "co-simulation"` or
+/// `"model-exchange"`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum InterfaceChoice {
+    /// The FMU steps itself.
+    CoSimulation,
+    /// The master integrates the FMU's equations.
+    ModelExchange,
+}
+
+impl InterfaceChoice {
+    /// The importer's interface.
+    pub fn interface(self) -> Interface {
+        match self {
+            InterfaceChoice::CoSimulation => Interface::CoSimulation,
+            InterfaceChoice::ModelExchange => Interface::ModelExchange,
+        }
+    }
+}
+
+/// A Model Exchange solver: `solver = "euler"` or `"cvode"`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SolverKind {
+    /// Explicit Euler with a fixed step.
+    Euler,
+    /// SUNDIALS CVODE: BDF, Newton, dense linear solver, root finding.
+    Cvode,
+}
+
+impl SolverKind {
+    /// `euler` or `cvode`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SolverKind::Euler => "euler",
+            SolverKind::Cvode => "cvode",
+        }
+    }
+}
+
+/// How a Model Exchange instance is integrated, with the defaults applied: the solver
+/// CVODE; Euler's step the communication step; the relative tolerance the FMU's
+/// `DefaultExperiment` `tolerance`, else 1e-5 (FMPy's default); the absolute
+/// tolerance `rtol` times each state's nominal value (`None` here: the nominals are
+/// read from the instance); CVODE's largest step the communication step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolverSettings {
+    /// The solver.
+    pub kind: SolverKind,
+    /// Euler's step, s.
+    pub step: f64,
+    /// CVODE's relative tolerance.
+    pub rtol: f64,
+    /// CVODE's absolute tolerance for every state, if given.
+    pub atol: Option<f64>,
+    /// CVODE's largest step, s.
+    pub max_step: f64,
 }
 
 /// One `[inputs.<name>]` table: a signal source.
@@ -255,6 +368,10 @@ pub struct CheckedInstance {
     pub elements: BTreeMap<usize, usize>,
     /// Whether to switch on the FMU's debug logging.
     pub debug_logging: bool,
+    /// The interface it runs through.
+    pub interface: Interface,
+    /// How it is integrated, for Model Exchange.
+    pub solver: Option<SolverSettings>,
 }
 
 /// A connection of a checked scenario.
@@ -501,14 +618,7 @@ impl Scenario {
             time::to_seconds(step)
         );
         let mut scenario = Scenario::from_toml_str(&text, Path::new("."), fmu)?;
-        scenario.fmus.insert(
-            name,
-            FmuEntry {
-                path: fmu.to_owned(),
-                start: BTreeMap::new(),
-                debug_logging: false,
-            },
-        );
+        scenario.fmus.insert(name, FmuEntry::new(fmu.to_owned()));
         scenario.notes = notes;
         Ok(scenario)
     }
@@ -917,11 +1027,14 @@ impl Scenario {
                     elements.get(index).copied(),
                 )?;
             }
+            let (interface, solver) = interface_of(name, entry, models[i], grid)?;
             instances.push(CheckedInstance {
                 name: name.clone(),
                 start_values: starts.into_iter().collect(),
                 elements,
                 debug_logging: entry.debug_logging,
+                interface,
+                solver,
             });
         }
         check_shapes(&instances, models, &connections, &mut sources, &feeds)?;
@@ -1298,6 +1411,75 @@ pub(crate) fn value_to_toml(value: &Value) -> toml::Value {
         Value::Binary(b) => toml::Value::String(crate::import::hex(b)),
         Value::Array(items) => toml::Value::Array(items.iter().map(value_to_toml).collect()),
     }
+}
+
+/// The interface instance `name` runs through (see [`FmuEntry::interface`]) and, for
+/// Model Exchange, its solver settings with the defaults applied. Refuses an interface
+/// the FMU does not have, solver keys on a Co-Simulation instance, and bad values.
+fn interface_of(
+    name: &str,
+    entry: &FmuEntry,
+    model: &ModelDescription,
+    grid: TimeGrid,
+) -> Result<(Interface, Option<SolverSettings>)> {
+    let item = format!("fmus.{name}");
+    let interface = match entry.interface {
+        Some(choice) => choice.interface(),
+        None if model.co_simulation.is_some() => Interface::CoSimulation,
+        None if model.model_exchange.is_some() => Interface::ModelExchange,
+        None => Interface::CoSimulation,
+    };
+    let declared = match interface {
+        Interface::CoSimulation => model.co_simulation.is_some(),
+        Interface::ModelExchange => model.model_exchange.is_some(),
+    };
+    if !declared {
+        return Err(Error::scenario(
+            format!("{item}.interface"),
+            format!(
+                "{} does not support {} (no <{}> element)",
+                model.model_name,
+                interface.name(),
+                interface.as_str()
+            ),
+        ));
+    }
+    if interface == Interface::CoSimulation {
+        if let Some(key) = entry.solver_keys().first() {
+            return Err(Error::scenario(
+                format!("{item}.{key}"),
+                format!(
+                    "`{key}` is a Model Exchange setting, and `{name}` runs as Co-Simulation \
+                     (set interface = \"model-exchange\" to integrate it)"
+                ),
+            ));
+        }
+        return Ok((interface, None));
+    }
+    let positive = |key: &str, value: Option<f64>| -> Result<Option<f64>> {
+        match value {
+            Some(v) if !(v.is_finite() && v > 0.0) => Err(Error::scenario(
+                format!("{item}.{key}"),
+                format!("must be a finite number greater than zero, not {v}"),
+            )),
+            other => Ok(other),
+        }
+    };
+    let step = time::to_seconds(grid.step_ns);
+    let rtol = positive("rtol", entry.rtol)?
+        .or_else(|| model.default_experiment.and_then(|d| d.tolerance))
+        .filter(|t| t.is_finite() && *t > 0.0)
+        .unwrap_or(1e-5);
+    Ok((
+        interface,
+        Some(SolverSettings {
+            kind: entry.solver.unwrap_or(SolverKind::Cvode),
+            step: positive("solver_step", entry.solver_step)?.unwrap_or(step),
+            rtol,
+            atol: positive("atol", entry.atol)?,
+            max_step: positive("max_step", entry.max_step)?.unwrap_or(step),
+        }),
+    ))
 }
 
 /// The element count of every array variable of instance `name`, by variable index,

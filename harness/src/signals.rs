@@ -737,8 +737,8 @@ impl SignalSource {
     /// the current row).
     fn advance(&mut self, time_ns: i64) -> Result<()> {
         debug_assert!(
-            time_ns >= self.position_ns,
-            "signal times must not decrease"
+            self.current.as_ref().is_none_or(|c| time_ns >= c.time_ns),
+            "signal times must not go back before a row already passed"
         );
         self.position_ns = self.position_ns.max(time_ns);
         while self.next.as_ref().is_some_and(|n| n.time_ns <= time_ns) {
@@ -783,6 +783,11 @@ impl SignalSource {
             slot.assign(value);
         }
         Ok(())
+    }
+
+    /// The time of the next row not yet reached, if the file has one.
+    pub fn next_row_ns(&self) -> Option<i64> {
+        self.next.as_ref().map(|row| row.time_ns)
     }
 
     /// The first event after `after_ns` and at or before `until_ns`, if any: a time

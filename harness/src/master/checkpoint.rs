@@ -56,9 +56,17 @@ impl Simulation {
         for slave in &self.plan.slaves {
             let md = slave.fmu.model_description();
             let fmi3 = md.is_fmi3();
-            let (get_set, serialize) = md.co_simulation.as_ref().map_or((false, false), |cs| {
-                (cs.can_get_and_set_fmu_state, cs.can_serialize_fmu_state)
-            });
+            let (get_set, serialize) = match slave.interface {
+                crate::import::Interface::CoSimulation => md
+                    .co_simulation
+                    .as_ref()
+                    .map(|cs| (cs.can_get_and_set_fmu_state, cs.can_serialize_fmu_state)),
+                crate::import::Interface::ModelExchange => md
+                    .model_exchange
+                    .as_ref()
+                    .map(|me| (me.can_get_and_set_fmu_state, me.can_serialize_fmu_state)),
+            }
+            .unwrap_or((false, false));
             let missing: Vec<&str> = [
                 (!get_set).then_some(if fmi3 {
                     "canGetAndSetFMUState"
@@ -248,6 +256,15 @@ impl Simulation {
             self.phase = super::Phase::Ended;
         }
         result.map_err(|e| Error::from(e).at_time(saved.time_ns))?;
+        // A Model Exchange instance comes back in the mode it was saved in
+        // (Continuous-Time Mode, between the record and the step): an event iteration
+        // there tells the next event time again, and restarts its solver.
+        let t = crate::time::to_seconds(saved.time_ns);
+        for (me, instance) in self.me.iter_mut().zip(&mut self.instances) {
+            if let Some(me) = me {
+                me.restored(instance, t)?;
+            }
+        }
         self.k = saved.point;
         self.cuts = saved.sequence.saturating_sub(saved.point);
         Ok(())

@@ -48,6 +48,7 @@ use plan::Plan;
 
 mod checkpoint;
 mod exchange;
+mod model_exchange;
 mod plan;
 mod run;
 
@@ -105,6 +106,11 @@ pub struct Simulation {
     readers: Vec<Option<SignalSource>>,
     /// The record: every instance's values, then every source's.
     values: Vec<Vec<Value>>,
+    /// The solver and event state of every Model Exchange instance, parallel to
+    /// `instances` once running.
+    me: Vec<Option<model_exchange::MeState>>,
+    /// Whether the current point is at an input event of the signal sources.
+    input_event: bool,
     /// How many points so far were where a step was cut, off the grid.
     cuts: u64,
     k: u64,
@@ -159,6 +165,8 @@ impl Simulation {
             values: plan.initial_values.clone(),
             readers: (0..plan.sources.len()).map(|_| None).collect(),
             instances: Vec::with_capacity(plan.slaves.len()),
+            me: Vec::new(),
+            input_event: false,
             plan,
             cuts: 0,
             k: 0,
@@ -281,7 +289,19 @@ impl Simulation {
         for reader in &mut self.readers {
             *reader = None;
         }
+        self.me.clear();
+        self.input_event = false;
         Ok(())
+    }
+
+    /// The work of each Model Exchange instance's solver so far, by instance name:
+    /// steps and right-hand-side evaluations (empty without such instances).
+    pub fn solver_stats(&self) -> Vec<(String, ode_solver::Stats)> {
+        self.me
+            .iter()
+            .zip(&self.plan.slaves)
+            .filter_map(|(me, slave)| me.as_ref().map(|me| (slave.name.clone(), me.stats())))
+            .collect()
     }
 
     /// What observers are told at the start.

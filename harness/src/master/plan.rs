@@ -10,10 +10,13 @@ use std::sync::Arc;
 use super::HARNESS_VERSION;
 use crate::error::Result;
 use crate::import::{
-    Causality, Dimension, Fmu, ModelDescription, Value, ValueKind, VarType, Variability, Variable,
+    Causality, Dimension, Fmu, Interface, ModelDescription, Value, ValueKind, VarType, Variability,
+    Variable,
 };
 use crate::observer::{InstanceSetup, RecordedConnection, Role, RunSetup, Slot};
-use crate::scenario::{CheckedScenario, CheckedSource, RecordRef, Scenario, TimeGrid};
+use crate::scenario::{
+    CheckedScenario, CheckedSource, RecordRef, Scenario, SolverKind, SolverSettings, TimeGrid,
+};
 use crate::signals::Interpolation;
 
 /// The wiring of a run.
@@ -27,6 +30,8 @@ pub(super) struct Plan {
     /// Whether steps are cut at the sources' events (one FMU on its own that accepts
     /// variable steps).
     pub(super) cut_at_events: bool,
+    /// Whether this is one FMU on its own (whose events are recorded as points).
+    pub(super) single_fmu: bool,
     pub(super) slaves: Vec<Slave>,
     pub(super) exchanges: Vec<ExchangeGroup>,
     /// The record before the first point.
@@ -47,12 +52,15 @@ impl Plan {
         // events, as fmusim and FMPy do.
         let cut_at_events = scenario.single_fmu
             && !checked.sources.is_empty()
-            && models.iter().all(|md| {
-                md.co_simulation
-                    .as_ref()
-                    .is_some_and(|cs| cs.can_handle_variable_communication_step_size)
+            && checked.instances.iter().zip(&models).all(|(instance, md)| {
+                instance.interface == Interface::ModelExchange
+                    || md
+                        .co_simulation
+                        .as_ref()
+                        .is_some_and(|cs| cs.can_handle_variable_communication_step_size)
             });
         let resolved = scenario.resolved(&checked, &models);
+        let notes = interface_notes(scenario, &checked, &models);
         let mut metadata = BTreeMap::new();
         metadata.insert("scenario".to_string(), resolved.to_toml());
         metadata.insert("harness_version".to_string(), HARNESS_VERSION.to_string());
@@ -162,6 +170,9 @@ impl Plan {
                 reads,
                 names,
                 elements: elements.clone(),
+                interface: checked_instance.interface,
+                solver: checked_instance.solver,
+                discrete_inputs: false,
             });
         }
 
@@ -194,6 +205,12 @@ impl Plan {
             })
             .collect();
         let exchanges = ExchangeGroup::group(&exchanges);
+        for c in &checked.connections {
+            let target = &setups[c.to.instance].model_description.variables[c.to.variable];
+            if target.variability != Variability::Continuous {
+                slaves[c.to.instance].discrete_inputs = true;
+            }
+        }
 
         // The signal sources: after the FMUs in the setup and the record, their array
         // columns sized as the inputs they feed.
@@ -213,7 +230,15 @@ impl Plan {
                 kind: target.var_type.kind(),
                 array: elements.is_some(),
                 before_initialization: target.accepts_start_value(),
+                continuous: target.variability == Variability::Continuous,
+                interpolated: sources[feed.source].columns[feed.column].interpolation
+                    == Interpolation::Linear,
             });
+        }
+        for feed in &feeds {
+            if !feed.continuous {
+                slaves[feed.to].discrete_inputs = true;
+            }
         }
         for source in &sources {
             let description = source_description(source);
@@ -257,11 +282,12 @@ impl Plan {
                 connections,
                 metadata,
                 selection,
-                notes: checked.notes.clone(),
+                notes: checked.notes.iter().cloned().chain(notes).collect(),
             },
             sources,
             feeds,
             cut_at_events,
+            single_fmu: scenario.single_fmu,
             slaves,
             exchanges,
             initial_values: values,
@@ -315,6 +341,51 @@ pub(super) struct Feed {
     /// Whether the variable may be set before initialization, where the source's
     /// value at the start time is set with the start values.
     pub(super) before_initialization: bool,
+    /// Whether the variable is continuous (a Model Exchange instance takes any other
+    /// in Event Mode only).
+    pub(super) continuous: bool,
+    /// Whether the column is interpolated linearly (a single Model Exchange FMU takes
+    /// it at every time its solver evaluates it).
+    pub(super) interpolated: bool,
+}
+
+/// What the summary says about how the instances run: the solver of every Model
+/// Exchange instance, and for one FMU on its own that has both interfaces, which one.
+fn interface_notes(
+    scenario: &Scenario,
+    checked: &CheckedScenario,
+    models: &[&ModelDescription],
+) -> Vec<String> {
+    let mut notes = Vec::new();
+    for (instance, md) in checked.instances.iter().zip(models) {
+        let both = md.co_simulation.is_some() && md.model_exchange.is_some();
+        match &instance.solver {
+            Some(s) => {
+                let how = match s.kind {
+                    SolverKind::Euler => format!("Euler, step {} s", s.step),
+                    SolverKind::Cvode => format!(
+                        "CVODE, rtol {:e}, atol {}, max step {} s",
+                        s.rtol,
+                        s.atol
+                            .map_or_else(|| "rtol × nominal".to_string(), |a| format!("{a:e}")),
+                        s.max_step
+                    ),
+                };
+                notes.push(format!(
+                    "`{}` runs as Model Exchange ({how})",
+                    instance.name
+                ));
+            }
+            None if scenario.single_fmu && both => {
+                notes.push(format!(
+                    "`{}` runs as Co-Simulation (--interface model-exchange integrates it here)",
+                    instance.name
+                ));
+            }
+            None => {}
+        }
+    }
+    notes
 }
 
 /// The model description a signal source shows observers: one output per column it
@@ -386,6 +457,13 @@ pub(super) struct Slave {
     pub(super) names: Vec<String>,
     /// The element count of every array variable, by variable index.
     pub(super) elements: BTreeMap<usize, usize>,
+    /// The interface it runs through.
+    pub(super) interface: Interface,
+    /// How it is integrated, for Model Exchange.
+    pub(super) solver: Option<SolverSettings>,
+    /// Whether a connection or source sets one of its inputs that is not continuous
+    /// (for Model Exchange: set in Event Mode only).
+    pub(super) discrete_inputs: bool,
 }
 
 /// One connection, resolved to value references and record slots.

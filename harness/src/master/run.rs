@@ -4,11 +4,13 @@
 use super::exchange::{
     batched_exchange, check_finite, exchange_one, prepare, read_batches, read_output, set_one,
 };
+use super::model_exchange::{ContinuousInputs, MeState, StepEnd};
+use super::plan::Feed;
 use super::{EndedBy, Phase, Simulation};
 use crate::error::{Error, Result};
 use std::sync::atomic::Ordering;
 
-use crate::import::{Instance, Interface, LogMessage, Status, StepResult, Value, ValueKind};
+use crate::import::{Instance, LogMessage, Status, StepResult, Value, ValueKind};
 use crate::observer::{EndReason, LogEntry, Observer, Point, RunEnd};
 use crate::signals::SignalSource;
 use crate::time::to_seconds;
@@ -26,11 +28,10 @@ impl Simulation {
         for (i, slave) in self.plan.slaves.iter().enumerate() {
             // After a reset the instances are there already.
             if self.instances.len() == i {
-                let instance = slave.fmu.instantiate(
-                    &slave.name,
-                    Interface::CoSimulation,
-                    slave.debug_logging,
-                )?;
+                let instance =
+                    slave
+                        .fmu
+                        .instantiate(&slave.name, slave.interface, slave.debug_logging)?;
                 self.instances.push(instance);
             }
             let fed: Vec<(u32, ValueKind, &Value)> = self
@@ -52,6 +53,23 @@ impl Simulation {
         for instance in &mut self.instances {
             instance.exit_initialization_mode()?;
         }
+        // Model Exchange instances are in Event Mode now: the first point's exchange
+        // is followed by the initial event iteration. (No state at all for a run of
+        // Co-Simulation instances only: its loop stays as it is.)
+        self.me.clear();
+        if self.plan.slaves.iter().all(|slave| slave.solver.is_none()) {
+            return Ok(());
+        }
+        self.me = self
+            .plan
+            .slaves
+            .iter()
+            .map(|slave| {
+                slave.solver.map(|settings| {
+                    MeState::new(&slave.name, slave.fmu.model_description(), settings)
+                })
+            })
+            .collect();
         Ok(())
     }
 
@@ -197,6 +215,17 @@ impl Simulation {
             if ended == Some(f.to) {
                 continue;
             }
+            // A Model Exchange instance takes a discrete input in Event Mode only; out
+            // of it (no input event) the value has not changed.
+            if !f.continuous
+                && self
+                    .me
+                    .get(f.to)
+                    .and_then(Option::as_ref)
+                    .is_some_and(|me| !me.in_event_mode())
+            {
+                continue;
+            }
             let (fmus, sources) = self.values.split_at_mut(fmu_count);
             let value = &sources[f.source][f.column];
             set_one(&mut self.instances[f.to], f.to_vr, f.kind, f.array, value)?;
@@ -244,31 +273,43 @@ impl Simulation {
     /// itself.
     fn step(&mut self) -> Result<bool> {
         let t_k = self.time_ns();
+        if self.me.iter().flatten().any(MeState::has_pending) {
+            return self.handle_pending_events(t_k);
+        }
         let next_grid = self.plan.grid.time_ns(self.k + 1);
-        let end = if self.plan.cut_at_events {
+        let (mut end, input_event) = if self.plan.cut_at_events {
             self.next_input_event(t_k, next_grid)?
         } else {
-            next_grid
+            (next_grid, false)
         };
         let t = to_seconds(t_k);
         let h = to_seconds(end - t_k);
-        for (i, instance) in self.instances.iter_mut().enumerate() {
-            if let StepResult::Ended {
-                signal,
-                last_successful_time,
-                message,
-            } = instance.do_step(t, h)?
-            {
-                let ended = ended_by_fmu(signal, last_successful_time, message, i, t_k, end);
-                // The first instance to end the run is the one named.
-                self.ended.get_or_insert(ended);
+        if self.me.is_empty() {
+            for (i, instance) in self.instances.iter_mut().enumerate() {
+                if let StepResult::Ended {
+                    signal,
+                    last_successful_time,
+                    message,
+                } = instance.do_step(t, h)?
+                {
+                    let ended = ended_by_fmu(signal, last_successful_time, message, i, t_k, end);
+                    // The first instance to end the run is the one named.
+                    self.ended.get_or_insert(ended);
+                }
             }
+        } else {
+            let event_end = end;
+            end = self.step_mixed(t_k, end)?;
+            // The point reached is the sources' input event unless an event of the
+            // FMU's own came first.
+            self.input_event = input_event && end == event_end;
         }
         if end == next_grid {
             self.k += 1;
             self.off_grid_ns = None;
         } else {
-            // A step cut at an input event: the next point is off the grid.
+            // A step cut at an input event or a single FMU's event: the next point is
+            // off the grid.
             self.cuts += 1;
             self.off_grid_ns = Some(end);
         }
@@ -286,19 +327,87 @@ impl Simulation {
         Ok(true)
     }
 
-    /// Where a step from `t_k` ends when steps are cut at input events: the first
-    /// event of any source after `t_k`, if it comes before `next_grid`.
-    #[inline(never)]
-    fn next_input_event(&mut self, t_k: i64, next_grid: i64) -> Result<i64> {
-        let mut end = next_grid;
-        for reader in &mut self.readers {
-            if let Some(reader) = reader.as_mut()
-                && let Some(event) = reader.next_event(t_k, end)?
-            {
-                end = end.min(event);
+    /// The step from `t_k` to `end` of a run with Model Exchange instances: those step
+    /// with their solvers, the others with `DoStep`. Returns where the step ended:
+    /// `end`, or a single FMU's event before it.
+    fn step_mixed(&mut self, t_k: i64, end: i64) -> Result<i64> {
+        let t = to_seconds(t_k);
+        let single = self.plan.single_fmu;
+        let fmu_count = self.plan.slaves.len();
+        let mut reached = end;
+        for (i, (instance, me)) in self.instances.iter_mut().zip(&mut self.me).enumerate() {
+            let Some(me) = me else {
+                if let StepResult::Ended {
+                    signal,
+                    last_successful_time,
+                    message,
+                } = instance.do_step(t, to_seconds(end - t_k))?
+                {
+                    let ended = ended_by_fmu(signal, last_successful_time, message, i, t_k, end);
+                    self.ended.get_or_insert(ended);
+                }
+                continue;
+            };
+            let mut file_inputs = FileInputs {
+                instance: i,
+                readers: &mut self.readers,
+                feeds: &self.plan.feeds,
+                rows: &mut self.values[fmu_count..],
+            };
+            let interpolated =
+                single && self.plan.feeds.iter().any(|f| f.to == i && f.interpolated);
+            let inputs: Option<&mut dyn ContinuousInputs> =
+                interpolated.then_some(&mut file_inputs as &mut dyn ContinuousInputs);
+            match me.step(instance, (t, to_seconds(end), end), inputs, single)? {
+                StepEnd::Reached => {}
+                StepEnd::Event(time) => reached = reached.min(ns(time).max(t_k)),
+                StepEnd::Ended { time, signal } => {
+                    let ended =
+                        ended_by_fmu(signal, Some(time), ENDED_MESSAGE.to_string(), i, t_k, end);
+                    self.ended.get_or_insert(ended);
+                }
             }
         }
-        Ok(end)
+        Ok(reached)
+    }
+
+    /// Handles the events a single FMU's last step stopped at (its point before the
+    /// event is recorded): the point after it follows, at the same time.
+    fn handle_pending_events(&mut self, t_k: i64) -> Result<bool> {
+        for (i, (instance, me)) in self.instances.iter_mut().zip(&mut self.me).enumerate() {
+            if let Some(me) = me
+                && let Some(StepEnd::Ended { signal, .. }) = me.handle_pending(instance)?
+            {
+                self.ended.get_or_insert(EndedBy {
+                    instance: i,
+                    time_ns: t_k,
+                    message: ENDED_MESSAGE.to_string(),
+                    signal,
+                    point_pending: true,
+                });
+            }
+        }
+        self.cuts += 1;
+        self.off_grid_ns = Some(t_k);
+        Ok(true)
+    }
+
+    /// Where a step from `t_k` ends when steps are cut at input events: the first
+    /// event of any source after `t_k`, if it comes at or before `next_grid`, and
+    /// whether there is one there.
+    #[inline(never)]
+    fn next_input_event(&mut self, t_k: i64, next_grid: i64) -> Result<(i64, bool)> {
+        let mut end = next_grid;
+        let mut event = false;
+        for reader in &mut self.readers {
+            if let Some(reader) = reader.as_mut()
+                && let Some(at) = reader.next_event(t_k, end)?
+            {
+                end = end.min(at);
+                event = true;
+            }
+        }
+        Ok((end, event))
     }
 
     /// One communication point: exchange and record at `t_k`, then, unless `t_k` is
@@ -329,7 +438,13 @@ impl Simulation {
     }
 
     fn advance_inner(&mut self, observers: &mut [&mut dyn Observer]) -> Result<bool> {
+        if !self.me.is_empty() {
+            self.enter_event_modes()?;
+        }
         self.exchange()?;
+        if !self.me.is_empty() {
+            self.leave_event_modes()?;
+        }
         self.record(observers)?;
         self.save_if_due()?;
         self.points += 1;
@@ -338,10 +453,52 @@ impl Simulation {
             ended.point_pending = false;
             return Ok(false);
         }
-        if self.k >= self.plan.grid.steps {
+        let pending = self.me.iter().flatten().any(MeState::has_pending);
+        if self.k >= self.plan.grid.steps && !pending {
             return Ok(false);
         }
         self.step()
+    }
+
+    /// Before the exchange: Event Mode for the Model Exchange instances whose discrete
+    /// inputs may change at this point (every point, for those that have such inputs;
+    /// an input event of the signal sources, for all).
+    fn enter_event_modes(&mut self) -> Result<()> {
+        for ((me, instance), slave) in self
+            .me
+            .iter_mut()
+            .zip(&mut self.instances)
+            .zip(&self.plan.slaves)
+        {
+            if let Some(me) = me
+                && (self.input_event || slave.discrete_inputs)
+            {
+                me.enter_event_mode(instance)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// After the exchange: the event iteration of the instances in Event Mode, which
+    /// may end the run (at this point, which is then recorded as the last).
+    fn leave_event_modes(&mut self) -> Result<()> {
+        let time_ns = self.time_ns();
+        for (i, (me, instance)) in self.me.iter_mut().zip(&mut self.instances).enumerate() {
+            let Some(me) = me else { continue };
+            if let Some(StepEnd::Ended { signal, .. }) =
+                me.leave_event_mode(instance, to_seconds(time_ns))?
+            {
+                self.ended.get_or_insert(EndedBy {
+                    instance: i,
+                    time_ns,
+                    message: ENDED_MESSAGE.to_string(),
+                    signal,
+                    point_pending: true,
+                });
+            }
+        }
+        self.input_event = false;
+        Ok(())
     }
 
     fn stop_requested(&self) -> bool {
@@ -483,6 +640,57 @@ impl Simulation {
 #[inline(never)]
 fn at_time(error: Error, time_ns: i64) -> Error {
     error.at_time(time_ns)
+}
+
+/// The message of a Model Exchange instance that ends the run.
+const ENDED_MESSAGE: &str = "the FMU asked to end the simulation";
+
+/// A time in seconds as whole nanoseconds (saturated beyond the range).
+fn ns(t: f64) -> i64 {
+    crate::time::nearest_nanos(t).unwrap_or(if t > 0.0 { i64::MAX } else { i64::MIN })
+}
+
+/// A single FMU's continuous inputs from its signal files, set at the times its
+/// solver evaluates it.
+struct FileInputs<'a> {
+    instance: usize,
+    readers: &'a mut [Option<SignalSource>],
+    feeds: &'a [Feed],
+    /// The sources' record rows.
+    rows: &'a mut [Vec<Value>],
+}
+
+impl ContinuousInputs for FileInputs<'_> {
+    fn set_at(&mut self, instance: &mut Instance, t: f64) -> Result<()> {
+        let t_ns = ns(t);
+        let mine = |f: &&Feed| f.to == self.instance && f.interpolated && f.continuous;
+        for (s, reader) in self.readers.iter_mut().enumerate() {
+            if let Some(reader) = reader
+                && self.feeds.iter().filter(mine).any(|f| f.source == s)
+            {
+                reader.sample(t_ns, &mut self.rows[s])?;
+            }
+        }
+        for f in self.feeds.iter().filter(mine) {
+            set_one(
+                instance,
+                f.to_vr,
+                f.kind,
+                f.array,
+                &self.rows[f.source][f.column],
+            )?;
+        }
+        Ok(())
+    }
+
+    fn next_row_ns(&self, t_ns: i64) -> Option<i64> {
+        self.readers
+            .iter()
+            .flatten()
+            .filter_map(SignalSource::next_row_ns)
+            .filter(|&r| r > t_ns)
+            .min()
+    }
 }
 
 /// The end of the run an FMU asked for in its step from `t_k` to `t_next`: at its
