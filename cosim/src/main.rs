@@ -72,7 +72,7 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Run a scenario (the built-in default when no file is given) and print a summary.
-    Run(RunArgs),
+    Run(Box<RunArgs>),
     /// Linearize an FMU at an operating point from its directional derivatives:
     /// A, B, C, D (Model Exchange) or D (Co-Simulation only), and A's eigenvalues.
     Linearize {
@@ -896,7 +896,7 @@ fn main() -> ExitCode {
     // What killed runs left in the temporary directory, once their process is gone.
     harness::leftovers::remove_stale();
     let result = match cli.command {
-        Command::Run(args) => run(args).map(|o| o.stopped_by),
+        Command::Run(args) => run(*args).map(|o| o.stopped_by),
         Command::Linearize { fmu, at, json } => linearize(fmu, at, json).map(|()| None),
         Command::Info { fmu } => info(fmu).map(|()| None),
         Command::Design(args) => design_cmd::main(args).map(|()| None),
