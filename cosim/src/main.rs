@@ -1,5 +1,5 @@
-//! `cosim`: run FMI 2.0 and FMI 3.0 Co-Simulation scenarios, log them to MCAP, and
-//! inspect FMUs;
+//! `cosim`: run FMI 2.0 and FMI 3.0 FMUs, Co-Simulation and Model Exchange, alone or in
+//! scenarios, log them to MCAP, and inspect FMUs;
 //! and the An & Choi study's commands (`design`, `sweep`, `merge`, `bench`).
 //!
 //! The binary is the wiring: the general master is the `harness` library, the study

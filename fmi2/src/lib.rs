@@ -1,5 +1,5 @@
 //! The FMI 2.0 vocabulary, written once and shared by the exporter (`fmu-export`,
-//! `modelDescription`) and the importer (`harness`):
+//! `modelDescription`) and the importer (`fmi-import`):
 //!
 //! - [`ffi`]: the C types and constants of `fmi2TypesPlatform.h` and
 //!   `fmi2FunctionTypes.h`, the callback and event-info structs, the signature of

@@ -1,5 +1,5 @@
 //! The FMI 3.0 vocabulary, on the pattern of the `fmi2` crate and shared the same way
-//! by the exporter (`fmu-export`, `modelDescription`) and the importer (`harness`):
+//! by the exporter (`fmu-export`, `modelDescription`) and the importer (`fmi-import`):
 //!
 //! - [`ffi`]: the C types and constants of `fmi3PlatformTypes.h` and
 //!   `fmi3FunctionTypes.h`, the signature of every function as a function-pointer type

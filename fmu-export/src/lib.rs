@@ -1,5 +1,5 @@
-//! The FMI 2.0 export layer: the C ABI, the state machine, logging and status mapping,
-//! written once and shared by every model of the workspace.
+//! The FMI 2.0 and FMI 3.0 export layer: the C ABIs, the state machine, logging and
+//! status mapping, written once and shared by every model of the workspace.
 //!
 //! A model implements [`FmuModel`]: its [`ModelInfo`], its variable table (the single
 //! source for value references, get/set dispatch, `modelDescription.xml` and the GUID),

@@ -1,4 +1,5 @@
-//! The variable table of an FMI 2.0 model, and everything generated from it.
+//! The variable table of a model, and everything generated from it for FMI 2.0 and
+//! FMI 3.0.
 //!
 //! A model is described once, in Rust, by a [`ModelInfo`] and a slice of
 //! [`ScalarVariable`]s. That table is the single source for

@@ -1,4 +1,5 @@
-//! A small raw FMI 2.0 importer for the integration tests of the packaged FMUs.
+//! A small raw FMI 2.0 and FMI 3.0 importer for the integration tests of the packaged
+//! FMUs.
 //!
 //! It does what an importing tool does, and nothing more: open a `.fmu` (a zip archive),
 //! extract `modelDescription.xml` and the binary of the platform it runs on
