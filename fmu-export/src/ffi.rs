@@ -1,6 +1,8 @@
 //! The C ABI: FMI 2.0 types and the generic bodies of the exported functions.
 //!
-//! This is the only module with `unsafe` code. Every entry point has the same shape:
+//! This module holds the `unsafe` code of the FMI 2.0 calls; the only other FMI 2.0
+//! `unsafe` block is the logger's call of the importer's callback ([`LogSink`], in the
+//! logging module). Every entry point has the same shape:
 //! check the component and the pointer arguments, run the call inside `catch_unwind`,
 //! call a safe [`Instance`] method, and turn its `Result` into an `fmi2Status` in
 //! `finish`. A panic never crosses the C boundary: it is logged, the instance is put
@@ -8,7 +10,7 @@
 #![allow(non_camel_case_types)]
 
 use crate::instance::{FmuKind, Instance, StatusKind};
-use crate::logging::{Category, Logger};
+use crate::logging::{Category, LogCallback, Logger};
 use crate::state::Function;
 use crate::{Failure, FailureStatus, FmuModel, Success};
 use std::ffi::{CStr, CString, c_char};
@@ -17,54 +19,8 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 // The C types, constants and structs are the shared FMI 2.0 vocabulary's.
 pub use fmi2::ffi::*;
 
-/// The importer's logging callback, as either standard passes it.
-#[derive(Debug, Clone, Copy)]
-pub(crate) enum LogCallback {
-    /// FMI 2.0's printf-style `logger`, which also gets the instance name.
-    Fmi2(fmi2CallbackLogger),
-    /// FMI 3.0's `logMessage`: the message as it is.
-    Fmi3(fmi3::ffi::fmi3LogMessageCallback),
-}
-
-/// The importer's logger callback with its environment and the instance name.
-#[derive(Debug)]
-pub struct LogSink {
-    pub(crate) callback: LogCallback,
-    pub(crate) environment: fmi2ComponentEnvironment,
-    pub(crate) instance_name: CString,
-}
-
-impl LogSink {
-    /// Passes one message to the importer. FMI 2.0's logger takes a printf format, so
-    /// `%` is escaped as `%%` there; NUL bytes, which C strings cannot hold, become
-    /// spaces.
-    pub(crate) fn emit(&self, category: Category, message: &str) {
-        let text = match self.callback {
-            LogCallback::Fmi2(_) => message.replace('%', "%%").replace('\0', " "),
-            LogCallback::Fmi3(_) => message.replace('\0', " "),
-        };
-        let text = CString::new(text).unwrap_or_default();
-        // SAFETY: the callback and environment come from the importer's instantiate
-        // call; all strings are valid and NUL-terminated for the call.
-        unsafe {
-            match self.callback {
-                LogCallback::Fmi2(callback) => callback(
-                    self.environment,
-                    self.instance_name.as_ptr(),
-                    category.status(),
-                    category.c_name().as_ptr(),
-                    text.as_ptr(),
-                ),
-                LogCallback::Fmi3(callback) => callback(
-                    self.environment,
-                    category.status(),
-                    category.c_name().as_ptr(),
-                    text.as_ptr(),
-                ),
-            }
-        }
-    }
-}
+// Defined beside the logger that owns it; named here, where the C callbacks are.
+pub use crate::logging::LogSink;
 
 /// `fmi2GetTypesPlatform`.
 pub fn get_types_platform() -> *const c_char {

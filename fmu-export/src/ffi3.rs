@@ -18,9 +18,9 @@
 //! Besides the table's variables, the FMI 3.0 build has the independent variable
 //! `time` (FMI 3.0 requires one), with the value reference after the table's last.
 
-use crate::ffi::{LogCallback, LogSink, c_str, call, in_slice, keep_loaded, out_slice, write_out};
+use crate::ffi::{c_str, call, in_slice, keep_loaded, out_slice, write_out};
 use crate::instance::{FmuKind, Instance, article};
-use crate::logging::{Category, Logger};
+use crate::logging::{Category, LogCallback, LogSink, Logger};
 use crate::state::{Function, Standard};
 use crate::{Failure, FmuModel, Success};
 use fmi3::ffi::*;

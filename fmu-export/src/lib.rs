@@ -9,9 +9,10 @@
 //!
 //! The layers, from the outside in:
 //!
-//! - [`ffi`]: the only `unsafe` code. Every exported function has the same shape: check
-//!   the component and pointer arguments, `catch_unwind`, call a safe method of
-//!   [`Instance`] that returns `Result`, and map the result to an `fmi2Status` in one place.
+//! - [`ffi`]: the `unsafe` code (besides the logger's call of the importer's callback).
+//!   Every exported function has the same shape: check the component and pointer
+//!   arguments, `catch_unwind`, call a safe method of [`Instance`] that returns `Result`,
+//!   and map the result to an `fmi2Status` in one place.
 //! - [`Instance`]: one heap object per `fmi2Instantiate`, holding the model, the state
 //!   machine state, the simulation time and the logger. Every call is checked against the
 //!   FMI 2.0 state machine ([`Function::allowed_in`]); an illegal call is logged and

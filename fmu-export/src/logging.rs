@@ -1,7 +1,8 @@
-//! Log categories and the per-instance logger.
+//! Log categories, the per-instance logger, and its sink: the importer's callback.
 
-use crate::ffi::LogSink;
+use fmi2::ffi::{fmi2CallbackLogger, fmi2ComponentEnvironment};
 use model_description::LogCategory;
+use std::ffi::CString;
 
 /// A log category of the export layer. Every message belongs to one.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -119,6 +120,55 @@ pub const LOG_CATEGORIES: &[LogCategory] = &[
         description: "messages of calls that return fmi2Fatal",
     },
 ];
+
+/// The importer's logging callback, as either standard passes it.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum LogCallback {
+    /// FMI 2.0's printf-style `logger`, which also gets the instance name.
+    Fmi2(fmi2CallbackLogger),
+    /// FMI 3.0's `logMessage`: the message as it is.
+    Fmi3(fmi3::ffi::fmi3LogMessageCallback),
+}
+
+/// The importer's logger callback with its environment and the instance name.
+#[derive(Debug)]
+pub struct LogSink {
+    pub(crate) callback: LogCallback,
+    pub(crate) environment: fmi2ComponentEnvironment,
+    pub(crate) instance_name: CString,
+}
+
+impl LogSink {
+    /// Passes one message to the importer. FMI 2.0's logger takes a printf format, so
+    /// `%` is escaped as `%%` there; NUL bytes, which C strings cannot hold, become
+    /// spaces.
+    pub(crate) fn emit(&self, category: Category, message: &str) {
+        let text = match self.callback {
+            LogCallback::Fmi2(_) => message.replace('%', "%%").replace('\0', " "),
+            LogCallback::Fmi3(_) => message.replace('\0', " "),
+        };
+        let text = CString::new(text).unwrap_or_default();
+        // SAFETY: the callback and environment come from the importer's instantiate
+        // call; all strings are valid and NUL-terminated for the call.
+        unsafe {
+            match self.callback {
+                LogCallback::Fmi2(callback) => callback(
+                    self.environment,
+                    self.instance_name.as_ptr(),
+                    category.status(),
+                    category.c_name().as_ptr(),
+                    text.as_ptr(),
+                ),
+                LogCallback::Fmi3(callback) => callback(
+                    self.environment,
+                    category.status(),
+                    category.c_name().as_ptr(),
+                    text.as_ptr(),
+                ),
+            }
+        }
+    }
+}
 
 /// The logger of one instance: its callback and which categories are switched on.
 ///
