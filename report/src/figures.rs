@@ -14,7 +14,7 @@ use plotters::style::{FontStyle, register_font};
 
 use an_choi::sweep::{GridMap, Law, Verdict};
 
-use crate::markdown::fixed;
+use crate::decimals::fixed;
 use crate::study::Trajectory;
 use crate::{Error, Result};
 

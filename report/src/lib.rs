@@ -19,6 +19,7 @@
 //! report.write("/path/to/workspace/report".as_ref()).unwrap();
 //! ```
 
+mod decimals;
 pub mod figures;
 pub mod markdown;
 pub mod paper;

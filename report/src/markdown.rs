@@ -12,26 +12,12 @@ use pendulum_model::control::ControllerConfig;
 use pendulum_model::design::Complex;
 use pendulum_model::plant::DEFAULT_MAX_SUBSTEP;
 
+use crate::decimals::fixed;
 use crate::paper::{self, Printed};
 use crate::study::{self, Boundary, Candidate, Family, Trajectory};
 use crate::{
     Figure, MAIN_SCAN_STEP, RESOLUTION, Report, Result, Results, STUDY_SCAN_STEP, figures,
 };
-
-/// `v` with `d` decimals, without a minus sign on zero (table values and the
-/// figures' tick labels).
-pub(crate) fn fixed(v: f64, d: usize) -> String {
-    let text = format!("{v:.d$}");
-    if text
-        .trim_start_matches('-')
-        .chars()
-        .all(|c| c == '0' || c == '.')
-    {
-        text.trim_start_matches('-').to_string()
-    } else {
-        text
-    }
-}
 
 /// Three decimals.
 fn f3(v: f64) -> String {
