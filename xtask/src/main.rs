@@ -26,6 +26,7 @@
 //! libraries in debug only to build them again in release.
 
 mod bench;
+mod child;
 mod cross;
 mod scale;
 mod single;
@@ -179,7 +180,7 @@ fn main() -> ExitCode {
         Task::Run { args } => package_fmus().and_then(|_| run_cosim(&args)),
         Task::Test => run_all_tests(),
         Task::Reproduce { args } => package_fmus().and_then(|_| run_report(&args)),
-        Task::Bench { measure, .. } if !measure.is_empty() => bench::peak_rss_helper(&measure),
+        Task::Bench { measure, .. } if !measure.is_empty() => child::peak_rss_helper(&measure),
         Task::Bench {
             rounds,
             runs,

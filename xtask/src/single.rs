@@ -21,7 +21,7 @@
 //!
 //! The runs of a round follow each other in an order that alternates from round to
 //! round; each is started by a fresh xtask in its helper mode, which reports its wall
-//! time and peak resident set size ([`super::bench::measure_child`]).
+//! time and peak resident set size ([`super::child::measure_child`]).
 
 use std::ffi::OsString;
 use std::fmt::Write as _;
@@ -30,7 +30,7 @@ use std::path::Path;
 use bench_stats::{Timing, format_duration, verdict};
 
 use super::Result;
-use super::bench::{ChildRun, measure_child};
+use super::child::{ChildRun, measure_child};
 
 /// The input file's handling over the same run with constant inputs.
 const INPUT_OVER_CONSTANT: f64 = 1.3;
