@@ -5,7 +5,7 @@ use model_description::{
     BooleanVar, CoSimulationCaps, DefaultExperiment, IntegerVar, Kind, ModelInfo, RealVar,
     ScalarVariable,
 };
-use pendulum_model::control::{ControllerConfig, KP_EQ29, Law, SampledController};
+use pendulum_model::control::{ControllerConfig, Law, SampledController};
 
 /// The controller FMU: the measurements set at this communication point, and the
 /// sampled controller with the samples it has taken.
@@ -64,6 +64,9 @@ const U_INITIAL_DEPENDENCIES: &[&str] = &[
     "u_limit",
 ];
 
+/// The controller's defaults, the start values of the table's parameters.
+const DEFAULT: ControllerConfig = ControllerConfig::DEFAULT;
+
 /// The variable table. A variable's value reference is its index.
 pub static VARIABLES: &[ScalarVariable<NonlinearController>] = &[
     Var::input(
@@ -98,34 +101,34 @@ pub static VARIABLES: &[ScalarVariable<NonlinearController>] = &[
     Var::parameter(
         "nonlinear",
         "true: the paper's nonlinear law (eqs 16-25); false: the linear law u = kp . x (eq 32)",
-        Kind::Boolean(BooleanVar::settable(true, |c| c.config.law == Law::Nonlinear, |c, v| {
+        Kind::Boolean(BooleanVar::settable(matches!(DEFAULT.law, Law::Nonlinear), |c| c.config.law == Law::Nonlinear, |c, v| {
             c.configure(|cfg| cfg.law = if v { Law::Nonlinear } else { Law::Linear })
         })),
     ),
     Var::parameter(
         "kp1",
         "gain on theta, eq (29)",
-        parameter_real(Some("V/rad"), KP_EQ29[0], |c| c.config.kp[0], |c, v| c.gain(0, v)),
+        parameter_real(Some("V/rad"), DEFAULT.kp[0], |c| c.config.kp[0], |c, v| c.gain(0, v)),
     ),
     Var::parameter(
         "kp2",
         "gain on theta_dot, eq (29)",
-        parameter_real(Some("V.s/rad"), KP_EQ29[1], |c| c.config.kp[1], |c, v| c.gain(1, v)),
+        parameter_real(Some("V.s/rad"), DEFAULT.kp[1], |c| c.config.kp[1], |c, v| c.gain(1, v)),
     ),
     Var::parameter(
         "kp3",
         "gain on z, eq (29)",
-        parameter_real(Some("V/m"), KP_EQ29[2], |c| c.config.kp[2], |c, v| c.gain(2, v)),
+        parameter_real(Some("V/m"), DEFAULT.kp[2], |c| c.config.kp[2], |c, v| c.gain(2, v)),
     ),
     Var::parameter(
         "kp4",
         "gain on z_dot, eq (29)",
-        parameter_real(Some("V.s/m"), KP_EQ29[3], |c| c.config.kp[3], |c, v| c.gain(3, v)),
+        parameter_real(Some("V.s/m"), DEFAULT.kp[3], |c| c.config.kp[3], |c, v| c.gain(3, v)),
     ),
     Var::parameter(
         "gain_scale",
         "multiplies all four gains (the experiment used about 1.2)",
-        parameter_real(None, 1.0, |c| c.config.gain_scale, |c, v| {
+        parameter_real(None, DEFAULT.gain_scale, |c| c.config.gain_scale, |c, v| {
             c.configure(|cfg| cfg.gain_scale = v)
         }),
     ),
@@ -134,9 +137,7 @@ pub static VARIABLES: &[ScalarVariable<NonlinearController>] = &[
         "beta = G/(M+m) of the model the nonlinear law was designed for (Table 1)",
         parameter_real(
             Some("m/s2/V"),
-            pendulum_model::PlantParams::TABLE_1.motor_gain
-                / (pendulum_model::PlantParams::TABLE_1.cart_mass
-                    + pendulum_model::PlantParams::TABLE_1.pendulum_mass),
+            DEFAULT.beta,
             |c| c.config.beta,
             |c, v| c.configure(|cfg| cfg.beta = v),
         ),
@@ -144,7 +145,7 @@ pub static VARIABLES: &[ScalarVariable<NonlinearController>] = &[
     Var::parameter(
         "g",
         "gravitational acceleration used by the nonlinear law",
-        parameter_real(Some("m/s2"), 9.8, |c| c.config.gravity, |c, v| {
+        parameter_real(Some("m/s2"), DEFAULT.gravity, |c| c.config.gravity, |c, v| {
             c.configure(|cfg| cfg.gravity = v)
         }),
     ),
@@ -152,7 +153,7 @@ pub static VARIABLES: &[ScalarVariable<NonlinearController>] = &[
         "sample_period",
         "sampling period; every communication step must be exactly this long",
         Kind::Real(
-            RealVar::<NonlinearController>::settable(Some("s"), 0.02, |c| c.config.sample_period, |c, v| {
+            RealVar::<NonlinearController>::settable(Some("s"), DEFAULT.sample_period, |c| c.config.sample_period, |c, v| {
                 c.configure(|cfg| cfg.sample_period = v)
             })
             .with_min(1e-9),
@@ -162,7 +163,7 @@ pub static VARIABLES: &[ScalarVariable<NonlinearController>] = &[
         "delay_samples",
         "samples between computing u and applying it: 0 applies it at once, 1 is the one-sample delay of eq (30); u is 0 until the first delayed value arrives",
         Kind::Integer(IntegerVar::settable(
-            0,
+            DEFAULT.delay_samples as i32,
             0,
             1000,
             |c| c.config.delay_samples as i32,
@@ -173,7 +174,7 @@ pub static VARIABLES: &[ScalarVariable<NonlinearController>] = &[
         "u_limit",
         "symmetric saturation of u; 0 turns it off",
         Kind::Real(
-            RealVar::<NonlinearController>::settable(Some("V"), 0.0, |c| c.config.u_limit, |c, v| {
+            RealVar::<NonlinearController>::settable(Some("V"), DEFAULT.u_limit, |c| c.config.u_limit, |c, v| {
                 c.configure(|cfg| cfg.u_limit = v)
             })
             .with_min(0.0),
@@ -210,7 +211,7 @@ pub static INFO: ModelInfo = ModelInfo {
     default_experiment: Some(DefaultExperiment {
         start_time: 0.0,
         stop_time: 10.0,
-        step_size: 0.02,
+        step_size: DEFAULT.sample_period,
         tolerance: None,
     }),
     equations_html: EQUATIONS_HTML,

@@ -56,22 +56,27 @@ pub struct ControllerConfig {
 }
 
 impl Default for ControllerConfig {
-    /// The paper's design: nonlinear law, eq (29) gains, Table 1's `beta`, 20 ms, no delay.
+    /// [`ControllerConfig::DEFAULT`].
     fn default() -> Self {
-        ControllerConfig {
-            law: Law::Nonlinear,
-            kp: KP_EQ29,
-            gain_scale: 1.0,
-            beta: crate::PlantParams::TABLE_1.beta(),
-            gravity: 9.8,
-            sample_period: 0.02,
-            delay_samples: 0,
-            u_limit: 0.0,
-        }
+        Self::DEFAULT
     }
 }
 
 impl ControllerConfig {
+    /// The paper's design: nonlinear law, eq (29) gains, Table 1's `beta`, 20 ms, no
+    /// delay. A constant, so that the controller FMU's variable table takes its start
+    /// values from it.
+    pub const DEFAULT: ControllerConfig = ControllerConfig {
+        law: Law::Nonlinear,
+        kp: KP_EQ29,
+        gain_scale: 1.0,
+        beta: crate::PlantParams::TABLE_1.beta(),
+        gravity: 9.8,
+        sample_period: 0.02,
+        delay_samples: 0,
+        u_limit: 0.0,
+    };
+
     /// The gains in use: `gain_scale * kp`.
     pub fn scaled_gains(&self) -> [f64; 4] {
         self.kp.map(|k| k * self.gain_scale)

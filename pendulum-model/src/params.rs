@@ -40,7 +40,7 @@ impl PlantParams {
     }
 
     /// `beta = G/(M+m)` \[m/(s^2 V)\]: cart acceleration per volt in the decoupled eq (6).
-    pub fn beta(&self) -> f64 {
+    pub const fn beta(&self) -> f64 {
         self.motor_gain / (self.cart_mass + self.pendulum_mass)
     }
 
