@@ -3,7 +3,9 @@
 //!
 //! Run: `cargo bench -p controller-fmu --bench control_law`
 
+use controller_fmu::model::VARIABLES;
 use criterion::{Criterion, criterion_group, criterion_main};
+use model_description::value_reference;
 use pendulum_model::control::{ControllerConfig, SampledController};
 use std::ffi::c_void;
 use std::hint::black_box;
@@ -50,8 +52,11 @@ fn through_c_abi(c: &mut Criterion) {
             controller_fmu::fmi2ExitInitializationMode(component),
             FMI2_OK
         );
-        let inputs = [0u32, 1];
-        let output = [2u32];
+        let inputs = [
+            value_reference(VARIABLES, "theta"),
+            value_reference(VARIABLES, "z"),
+        ];
+        let output = [value_reference(VARIABLES, "u")];
         let first = [0.3, 0.01];
         assert_eq!(
             controller_fmu::fmi2SetReal(component, inputs.as_ptr(), 2, first.as_ptr()),

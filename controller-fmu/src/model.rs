@@ -3,7 +3,7 @@
 use fmu_export::{FmuModel, LOG_CATEGORIES, StepError};
 use model_description::{
     BooleanVar, CoSimulationCaps, DefaultExperiment, IntegerVar, Kind, ModelInfo, RealVar,
-    ScalarVariable,
+    ScalarVariable, value_reference,
 };
 use pendulum_model::control::{ControllerConfig, Law, SampledController};
 
@@ -217,6 +217,18 @@ pub static INFO: ModelInfo = ModelInfo {
     equations_html: EQUATIONS_HTML,
 };
 
+/// The value reference of a variable of [`VARIABLES`].
+const fn vr(name: &str) -> u32 {
+    value_reference(VARIABLES, name)
+}
+
+/// Value references of the inputs and outputs, for the partial derivatives.
+const THETA_VR: u32 = vr("theta");
+const Z_VR: u32 = vr("z");
+const U_VR: u32 = vr("u");
+const THETA_DOT_VR: u32 = vr("theta_dot_est");
+const Z_DOT_VR: u32 = vr("z_dot_est");
+
 /// Relative tolerance on `h == sample_period`.
 const PERIOD_TOLERANCE: f64 = 1e-9;
 
@@ -252,17 +264,13 @@ impl FmuModel for NonlinearController {
     }
 
     fn partial_derivative(&self, unknown: u32, known: u32) -> Option<f64> {
-        let (theta_vr, z_vr, u_vr, theta_dot_vr, z_dot_vr) = (0, 1, 2, 3, 4);
         let (du_dtheta, du_dz) = self.sampler.applied_output_partials(self.theta, self.z);
         let rate = self.sampler.rate_factor();
         match (unknown, known) {
-            (u, k) if u == u_vr && k == theta_vr => Some(du_dtheta),
-            (u, k) if u == u_vr && k == z_vr => Some(du_dz),
-            (d, k) if d == theta_dot_vr && k == theta_vr => Some(rate),
-            (d, k) if d == z_dot_vr && k == z_vr => Some(rate),
-            (d, k) if (d == theta_dot_vr || d == z_dot_vr) && (k == theta_vr || k == z_vr) => {
-                Some(0.0)
-            }
+            (U_VR, THETA_VR) => Some(du_dtheta),
+            (U_VR, Z_VR) => Some(du_dz),
+            (THETA_DOT_VR, THETA_VR) | (Z_DOT_VR, Z_VR) => Some(rate),
+            (THETA_DOT_VR | Z_DOT_VR, THETA_VR | Z_VR) => Some(0.0),
             _ => None,
         }
     }

@@ -366,6 +366,55 @@ pub fn format_real(v: f64) -> String {
     }
 }
 
+/// The value reference of the variable called `name` in `variables`, for constants:
+/// `const THETA: u32 = value_reference(VARIABLES, "theta");` is checked when the
+/// constant is evaluated, so a name that is not in the table fails the build.
+///
+/// ```
+/// use model_description::*;
+///
+/// struct Pipe { flow: f64 }
+///
+/// static VARIABLES: &[ScalarVariable<Pipe>] = &[
+///     ScalarVariable::input("flow", "", Kind::Real(RealVar::settable(None, 0.0, |p| p.flow, |p, v| p.flow = v))),
+///     ScalarVariable::output("twice", "", Kind::Real(RealVar::output(None, |p| 2.0 * p.flow))),
+/// ];
+///
+/// const TWICE: u32 = value_reference(VARIABLES, "twice");
+/// assert_eq!(TWICE, 1);
+/// assert_eq!(find_variable(VARIABLES, "twice").map(|(vr, _)| vr), Some(TWICE));
+/// ```
+///
+/// # Panics
+///
+/// If no variable is called `name` (at compile time, in a constant).
+pub const fn value_reference<M>(variables: &[ScalarVariable<M>], name: &str) -> u32 {
+    let mut i = 0;
+    while i < variables.len() {
+        if same_str(variables[i].name, name) {
+            return i as u32;
+        }
+        i += 1;
+    }
+    panic!("no variable of that name in the table");
+}
+
+/// `a == b`, in a `const fn`.
+const fn same_str(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
+}
+
 /// Looks a variable up by name; its value reference is the returned index.
 pub fn find_variable<'a, M>(
     variables: &'a [ScalarVariable<M>],

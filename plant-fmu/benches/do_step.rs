@@ -4,12 +4,15 @@
 //! Run: `cargo bench -p plant-fmu --bench do_step`
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use model_description::value_reference;
 use pendulum_model::PlantParams;
 use pendulum_model::plant::{CartPendulum, State};
 use std::ffi::c_void;
 use std::hint::black_box;
 
 const STEP: f64 = 0.02;
+const THETA0: u32 = value_reference(plant_fmu::model::VARIABLES, "theta0");
+const U: u32 = value_reference(plant_fmu::model::VARIABLES, "u");
 
 fn direct(c: &mut Criterion) {
     let mut plant = CartPendulum::new(
@@ -55,14 +58,14 @@ fn through_c_abi(c: &mut Criterion) {
         );
         let theta0 = [0.1];
         assert_eq!(
-            plant_fmu::fmi2SetReal(component, [7u32].as_ptr(), 1, theta0.as_ptr()),
+            plant_fmu::fmi2SetReal(component, [THETA0].as_ptr(), 1, theta0.as_ptr()),
             FMI2_OK
         );
         assert_eq!(plant_fmu::fmi2EnterInitializationMode(component), FMI2_OK);
         assert_eq!(plant_fmu::fmi2ExitInitializationMode(component), FMI2_OK);
         let u = [0.5];
         assert_eq!(
-            plant_fmu::fmi2SetReal(component, [0u32].as_ptr(), 1, u.as_ptr()),
+            plant_fmu::fmi2SetReal(component, [U].as_ptr(), 1, u.as_ptr()),
             FMI2_OK
         );
         let mut k: u64 = 0;

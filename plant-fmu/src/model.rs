@@ -3,7 +3,7 @@
 use fmu_export::{FmuModel, LOG_CATEGORIES, StepError};
 use model_description::{
     BooleanVar, Causality, CoSimulationCaps, DefaultExperiment, IntegerVar, Kind,
-    ModelExchangeCaps, ModelInfo, RealVar, ScalarVariable, Variability,
+    ModelExchangeCaps, ModelInfo, RealVar, ScalarVariable, Variability, value_reference,
 };
 use pendulum_model::PlantParams;
 use pendulum_model::plant::{
@@ -322,13 +322,23 @@ pub static VARIABLES: &[ScalarVariable<InvertedPendulum>] = &[
     ),
 ];
 
+/// The value reference of a variable of [`VARIABLES`].
+const fn vr(name: &str) -> u32 {
+    value_reference(VARIABLES, name)
+}
+
 /// Value references of the continuous states, in state order, and of the input.
-const STATE_VRS: [u32; 4] = [1, 2, 3, 4];
-const U_VR: u32 = 0;
-const THETA_ENC_VR: u32 = 5;
-const Z_ENC_VR: u32 = 6;
-/// The first of the four derivative variables, in state order.
-const FIRST_DERIVATIVE_VR: u32 = 24;
+const STATE_VRS: [u32; 4] = [vr("theta"), vr("theta_dot"), vr("z"), vr("z_dot")];
+const U_VR: u32 = vr("u");
+const THETA_ENC_VR: u32 = vr("theta_enc");
+const Z_ENC_VR: u32 = vr("z_enc");
+/// Value references of the four derivative variables, in state order.
+const DERIVATIVE_VRS: [u32; 4] = [
+    vr("der(theta)"),
+    vr("der(theta_dot)"),
+    vr("der(z)"),
+    vr("der(z_dot)"),
+];
 
 /// What the accelerations depend on during initialization.
 const ACCELERATION_INITIAL_DEPENDENCIES: &[&str] = &[
@@ -504,8 +514,7 @@ impl FmuModel for InvertedPendulum {
         if let Some(row) = STATE_VRS.iter().position(|&vr| vr == unknown) {
             return Some(identity(row));
         }
-        if (FIRST_DERIVATIVE_VR..FIRST_DERIVATIVE_VR + 4).contains(&unknown) {
-            let row = (unknown - FIRST_DERIVATIVE_VR) as usize;
+        if let Some(row) = DERIVATIVE_VRS.iter().position(|&vr| vr == unknown) {
             return Some(if column == 4 { b[row] } else { a[row][column] });
         }
         // An encoder reading is piecewise constant: its derivative is 0 between counts,
@@ -556,6 +565,21 @@ impl FmuModel for InvertedPendulum {
             Err(e @ AdvanceError::TooManySubsteps { .. }) => Err(StepError::Error(format!(
                 "{e}; take shorter communication steps or raise integrator_step"
             ))),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_derivative_value_references_follow_the_states() {
+        for (state, derivative) in STATE_VRS.into_iter().zip(DERIVATIVE_VRS) {
+            let Kind::Real(real) = &VARIABLES[derivative as usize].kind else {
+                panic!("{} is not a Real", VARIABLES[derivative as usize].name);
+            };
+            assert_eq!(real.derivative_of, Some(VARIABLES[state as usize].name));
         }
     }
 }

@@ -1309,7 +1309,7 @@ fn reset_returns_to_the_start_values() {
         assert_rejected(
             &instance,
             "fmi2GetReal after fmi2Reset",
-            instance.get_real(&[0]).0,
+            instance.get_real(&[fmu.vr(roles(id).input)]).0,
             &["illegal call sequence", "Instantiated"],
         );
         assert_ok(
@@ -1375,7 +1375,7 @@ fn debug_logging_switches_call_logging_on_and_off() {
             "fmi2SetDebugLogging(on, logCalls)",
             quiet.set_debug_logging(true, &["logCalls"]),
         );
-        assert_eq!(quiet.set_real(&[0], &[0.01]), FMI2_OK);
+        assert_eq!(quiet.set_real(&[fmu.vr(roles(id).input)], &[0.01]), FMI2_OK);
         assert_eq!(quiet.do_step(0.02, 0.02), FMI2_OK);
         let logged = calls(&quiet.log.take());
         assert!(

@@ -5,11 +5,21 @@
 //! Run: `cargo bench -p plant-fmu3 --bench standards`
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use model_description::value_reference;
+use plant_fmu3::model::VARIABLES;
 use std::ffi::c_void;
 use std::hint::black_box;
 
 const STEP: f64 = 0.02;
-const OUTPUTS: [u32; 4] = [1, 2, 3, 4];
+/// Value references of the input and of the four states, from the table (the same in
+/// both standards).
+const U: u32 = value_reference(VARIABLES, "u");
+const OUTPUTS: [u32; 4] = [
+    value_reference(VARIABLES, "theta"),
+    value_reference(VARIABLES, "theta_dot"),
+    value_reference(VARIABLES, "z"),
+    value_reference(VARIABLES, "z_dot"),
+];
 
 fn fmi2(c: &mut Criterion) {
     use fmu_export::ffi::{FMI2_OK, fmi2CallbackFunctions};
@@ -50,7 +60,7 @@ fn fmi2(c: &mut Criterion) {
                 k += 1;
                 let u = [black_box(0.0)];
                 assert_eq!(
-                    plant_fmu::fmi2SetReal(component, [0u32].as_ptr(), 1, u.as_ptr()),
+                    plant_fmu::fmi2SetReal(component, [U].as_ptr(), 1, u.as_ptr()),
                     FMI2_OK
                 );
                 assert_eq!(plant_fmu::fmi2DoStep(component, t, STEP, 1), FMI2_OK);
@@ -100,7 +110,7 @@ fn fmi3(c: &mut Criterion) {
                 k += 1;
                 let u = [black_box(0.0)];
                 assert_eq!(
-                    plant_fmu3::fmi3SetFloat64(instance, [0u32].as_ptr(), 1, u.as_ptr(), 1),
+                    plant_fmu3::fmi3SetFloat64(instance, [U].as_ptr(), 1, u.as_ptr(), 1),
                     FMI3_OK
                 );
                 assert_eq!(
