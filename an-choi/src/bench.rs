@@ -794,11 +794,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchReport> {
         }
         .into());
     }
-    let scenario = Scenario::from_toml_str(
-        crate::scenario::BUILTIN_TOML,
-        &options.base_dir,
-        Path::new("<built-in scenario>"),
-    )?;
+    let scenario = crate::scenario::builtin_in(&options.base_dir);
     let grid = scenario.time_grid()?;
     let mut fmus = Vec::new();
     for entry in scenario.fmus.values() {
@@ -808,11 +804,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchReport> {
     }
     let (trajectory, mut fmus) = check_trajectory(&scenario, fmus)?;
     // The same scenario through the FMI 3.0 builds, which must give the same numbers.
-    let scenario3 = Scenario::from_toml_str(
-        &crate::scenario::BUILTIN_TOML.replace("target/fmu/", "target/fmu/fmi3/"),
-        &options.base_dir,
-        Path::new("<built-in scenario, FMI 3.0 builds>"),
-    )?;
+    let scenario3 = crate::scenario::builtin_fmi3_in(&options.base_dir);
     let mut fmus3 = Vec::new();
     for entry in scenario3.fmus.values() {
         fmus3.push(harness::leftovers::open_fmu(

@@ -73,40 +73,17 @@ fn the_default_scenario_gives_the_same_numbers_in_both_standards() {
 fn one_scenario_mixes_the_standards() {
     let dir = tempfile::tempdir().unwrap();
     let scenario = dir.path().join("mixed.toml");
-    std::fs::write(
-        &scenario,
-        format!(
-            r#"step = 0.02
-stop_time = 4.0
-study = "an-choi"
-
-[fmus.plant]
-path = "{}"
-start = {{ theta0 = 1.0 }}
-
-[fmus.controller]
-path = "{}"
-start = {{ nonlinear = true }}
-
-[[connections]]
-from = "plant.theta"
-to = "controller.theta"
-
-[[connections]]
-from = "plant.z"
-to = "controller.z"
-
-[[connections]]
-from = "controller.u"
-to = "plant.u"
-"#,
-            fmi3("InvertedPendulum"),
-            workspace_root()
-                .join("target/fmu/NonlinearController.fmu")
-                .display()
-        ),
-    )
-    .unwrap();
+    // The default scenario for 4 s, the plant's FMI 3.0 build under the controller's
+    // FMI 2.0 build.
+    let mut mixed_scenario = default_scenario();
+    mixed_scenario.stop_time = 4.0;
+    for (instance, path) in [
+        ("plant", fmi3("InvertedPendulum").into()),
+        ("controller", controller()),
+    ] {
+        mixed_scenario.fmus.get_mut(instance).unwrap().path = path;
+    }
+    std::fs::write(&scenario, mixed_scenario.to_toml()).unwrap();
     let (_, mixed, _) = run(dir.path(), arg(&scenario), "mixed");
     let (_, fmi2, _) = run(dir.path(), "scenarios/default.toml", "fmi2");
     // The mixed run is the first 4 s of the FMI 2.0 run.

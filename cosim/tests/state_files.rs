@@ -389,10 +389,10 @@ fn fmus_without_state_support_are_refused() {
         )
     });
     // Absolute paths, so that the text also serves as a saved scenario.
-    let scenario_text = an_choi::scenario::BUILTIN_TOML
-        .replace("target/fmu/InvertedPendulum.fmu", copy.to_str().unwrap())
+    let scenario_text = an_choi::scenario::DEFAULT_TOML
+        .replace("../target/fmu/InvertedPendulum.fmu", copy.to_str().unwrap())
         .replace(
-            "target/fmu/NonlinearController.fmu",
+            "../target/fmu/NonlinearController.fmu",
             controller().to_str().unwrap(),
         );
     let scenario_path = dir.path().join("no-state.toml");

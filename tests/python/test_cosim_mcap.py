@@ -21,6 +21,7 @@ from fmu_support import (
     CONTROLLER_FMU,
     N_STEPS,
     PLANT_FMU,
+    REPO_ROOT,
     STEP_NS,
     fmpy_closed_loop,
     require_file,
@@ -238,26 +239,18 @@ def test_schemas_describe_every_variable(mcap_file, plant_fmu, controller_fmu):
 
 # --------------------------------------------------------- scenario file
 def test_scenario_file_equals_set_overrides(mcap_file, out_dir, plant_path, controller_path):
+    # The default scenario's file with the FMUs' absolute paths and the start values of
+    # the overrides written into it.
+    text = (REPO_ROOT / "scenarios" / "default.toml").read_text()
+    for old, new in (
+        ('"../target/fmu/InvertedPendulum.fmu"', json.dumps(str(plant_path))),
+        ('"../target/fmu/NonlinearController.fmu"', json.dumps(str(controller_path))),
+        ("start = { theta0 = 1.0 }", "start = { theta0 = 0.5 }"),
+        ("start = { nonlinear = true }", "start = { nonlinear = false }"),
+    ):
+        assert text.count(old) == 1, f"scenarios/default.toml has no single {old}"
+        text = text.replace(old, new)
     scenario = out_dir / "linear.toml"
-    scenario.write_text(
-        f"""step = 0.02
-stop_time = 10.0
-[fmus.plant]
-path = {json.dumps(str(plant_path))}
-start = {{ theta0 = 0.5 }}
-[fmus.controller]
-path = {json.dumps(str(controller_path))}
-start = {{ nonlinear = false }}
-[[connections]]
-from = "plant.theta"
-to = "controller.theta"
-[[connections]]
-from = "plant.z"
-to = "controller.z"
-[[connections]]
-from = "controller.u"
-to = "plant.u"
-"""
-    )
+    scenario.write_text(text)
     from_file = cosim_to_file([str(scenario)], out_dir / "from-file.mcap")
     assert trajectories(from_file) == trajectories(mcap_file("linear-theta0=0.5"))

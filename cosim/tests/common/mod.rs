@@ -8,7 +8,6 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
-use an_choi::scenario::BUILTIN_TOML;
 use harness::Scenario;
 
 /// The workspace root (`cosim/..`).
@@ -47,12 +46,7 @@ pub fn controller() -> PathBuf {
 pub fn default_scenario() -> Scenario {
     plant();
     controller();
-    Scenario::from_toml_str(
-        BUILTIN_TOML,
-        &workspace_root(),
-        Path::new("<built-in scenario>"),
-    )
-    .expect("built-in scenario")
+    an_choi::scenario::builtin_in(&workspace_root())
 }
 
 /// A scenario from TOML text, with paths relative to the workspace root.
