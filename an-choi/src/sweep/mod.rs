@@ -37,12 +37,11 @@
 //! An [`Engine`] owns a rayon thread pool. Each of its threads loads the FMUs (unzip,
 //! parse, `dlopen`) once per configuration, when the engine is made, and keeps the
 //! [`Simulation`] for all its runs: between runs the instances are reset with
-//! `fmi2Reset` ([`Simulation::reset`], about 15 us with the new start values) and
-//! initialized again. Rebuilding the simulation for each run instead
-//! ([`Simulation::with_fmus`] on the loaded FMUs: the scenario checks and metadata,
-//! about 50 us, then `fmi2Instantiate` and `fmi2FreeInstance`) was measured slower, by
-//! some 5 % of a 10 s run at 20 ms when such a run took 0.7 to 0.8 ms; with the runs
-//! now about 0.26 ms, the 50 us alone would be a fifth of one.
+//! `fmi2Reset` ([`Simulation::reset`], with the new start values) and initialized
+//! again. Rebuilding the simulation for each run instead ([`Simulation::with_fmus`] on
+//! the loaded FMUs: the scenario checks and metadata, then `fmi2Instantiate` and
+//! `fmi2FreeInstance`) is slower; the README's measured figures give both, from
+//! `cargo run --release -p an-choi --example instance_reuse`.
 //!
 //! [`Simulation`]: harness::master::Simulation
 //! [`Simulation::reset`]: harness::master::Simulation::reset
