@@ -3,9 +3,9 @@
 use fmu_export::{FmuModel, LOG_CATEGORIES, StepError};
 use model_description::{
     BooleanVar, CoSimulationCaps, DefaultExperiment, IntegerVar, Kind, ModelInfo, RealVar,
-    ScalarVariable,
+    ScalarVariable, value_reference,
 };
-use pendulum_model::control::{ControllerConfig, KP_EQ29, Law, SampledController};
+use pendulum_model::control::{ControllerConfig, Law, SampledController};
 
 /// The controller FMU: the measurements set at this communication point, and the
 /// sampled controller with the samples it has taken.
@@ -64,6 +64,9 @@ const U_INITIAL_DEPENDENCIES: &[&str] = &[
     "u_limit",
 ];
 
+/// The controller's defaults, the start values of the table's parameters.
+const DEFAULT: ControllerConfig = ControllerConfig::DEFAULT;
+
 /// The variable table. A variable's value reference is its index.
 pub static VARIABLES: &[ScalarVariable<NonlinearController>] = &[
     Var::input(
@@ -98,34 +101,34 @@ pub static VARIABLES: &[ScalarVariable<NonlinearController>] = &[
     Var::parameter(
         "nonlinear",
         "true: the paper's nonlinear law (eqs 16-25); false: the linear law u = kp . x (eq 32)",
-        Kind::Boolean(BooleanVar::settable(true, |c| c.config.law == Law::Nonlinear, |c, v| {
+        Kind::Boolean(BooleanVar::settable(matches!(DEFAULT.law, Law::Nonlinear), |c| c.config.law == Law::Nonlinear, |c, v| {
             c.configure(|cfg| cfg.law = if v { Law::Nonlinear } else { Law::Linear })
         })),
     ),
     Var::parameter(
         "kp1",
         "gain on theta, eq (29)",
-        parameter_real(Some("V/rad"), KP_EQ29[0], |c| c.config.kp[0], |c, v| c.gain(0, v)),
+        parameter_real(Some("V/rad"), DEFAULT.kp[0], |c| c.config.kp[0], |c, v| c.gain(0, v)),
     ),
     Var::parameter(
         "kp2",
         "gain on theta_dot, eq (29)",
-        parameter_real(Some("V.s/rad"), KP_EQ29[1], |c| c.config.kp[1], |c, v| c.gain(1, v)),
+        parameter_real(Some("V.s/rad"), DEFAULT.kp[1], |c| c.config.kp[1], |c, v| c.gain(1, v)),
     ),
     Var::parameter(
         "kp3",
         "gain on z, eq (29)",
-        parameter_real(Some("V/m"), KP_EQ29[2], |c| c.config.kp[2], |c, v| c.gain(2, v)),
+        parameter_real(Some("V/m"), DEFAULT.kp[2], |c| c.config.kp[2], |c, v| c.gain(2, v)),
     ),
     Var::parameter(
         "kp4",
         "gain on z_dot, eq (29)",
-        parameter_real(Some("V.s/m"), KP_EQ29[3], |c| c.config.kp[3], |c, v| c.gain(3, v)),
+        parameter_real(Some("V.s/m"), DEFAULT.kp[3], |c| c.config.kp[3], |c, v| c.gain(3, v)),
     ),
     Var::parameter(
         "gain_scale",
         "multiplies all four gains (the experiment used about 1.2)",
-        parameter_real(None, 1.0, |c| c.config.gain_scale, |c, v| {
+        parameter_real(None, DEFAULT.gain_scale, |c| c.config.gain_scale, |c, v| {
             c.configure(|cfg| cfg.gain_scale = v)
         }),
     ),
@@ -134,9 +137,7 @@ pub static VARIABLES: &[ScalarVariable<NonlinearController>] = &[
         "beta = G/(M+m) of the model the nonlinear law was designed for (Table 1)",
         parameter_real(
             Some("m/s2/V"),
-            pendulum_model::PlantParams::TABLE_1.motor_gain
-                / (pendulum_model::PlantParams::TABLE_1.cart_mass
-                    + pendulum_model::PlantParams::TABLE_1.pendulum_mass),
+            DEFAULT.beta,
             |c| c.config.beta,
             |c, v| c.configure(|cfg| cfg.beta = v),
         ),
@@ -144,7 +145,7 @@ pub static VARIABLES: &[ScalarVariable<NonlinearController>] = &[
     Var::parameter(
         "g",
         "gravitational acceleration used by the nonlinear law",
-        parameter_real(Some("m/s2"), 9.8, |c| c.config.gravity, |c, v| {
+        parameter_real(Some("m/s2"), DEFAULT.gravity, |c| c.config.gravity, |c, v| {
             c.configure(|cfg| cfg.gravity = v)
         }),
     ),
@@ -152,7 +153,7 @@ pub static VARIABLES: &[ScalarVariable<NonlinearController>] = &[
         "sample_period",
         "sampling period; every communication step must be exactly this long",
         Kind::Real(
-            RealVar::<NonlinearController>::settable(Some("s"), 0.02, |c| c.config.sample_period, |c, v| {
+            RealVar::<NonlinearController>::settable(Some("s"), DEFAULT.sample_period, |c| c.config.sample_period, |c, v| {
                 c.configure(|cfg| cfg.sample_period = v)
             })
             .with_min(1e-9),
@@ -162,7 +163,7 @@ pub static VARIABLES: &[ScalarVariable<NonlinearController>] = &[
         "delay_samples",
         "samples between computing u and applying it: 0 applies it at once, 1 is the one-sample delay of eq (30); u is 0 until the first delayed value arrives",
         Kind::Integer(IntegerVar::settable(
-            0,
+            DEFAULT.delay_samples as i32,
             0,
             1000,
             |c| c.config.delay_samples as i32,
@@ -173,7 +174,7 @@ pub static VARIABLES: &[ScalarVariable<NonlinearController>] = &[
         "u_limit",
         "symmetric saturation of u; 0 turns it off",
         Kind::Real(
-            RealVar::<NonlinearController>::settable(Some("V"), 0.0, |c| c.config.u_limit, |c, v| {
+            RealVar::<NonlinearController>::settable(Some("V"), DEFAULT.u_limit, |c| c.config.u_limit, |c, v| {
                 c.configure(|cfg| cfg.u_limit = v)
             })
             .with_min(0.0),
@@ -210,11 +211,23 @@ pub static INFO: ModelInfo = ModelInfo {
     default_experiment: Some(DefaultExperiment {
         start_time: 0.0,
         stop_time: 10.0,
-        step_size: 0.02,
+        step_size: DEFAULT.sample_period,
         tolerance: None,
     }),
     equations_html: EQUATIONS_HTML,
 };
+
+/// The value reference of a variable of [`VARIABLES`].
+const fn vr(name: &str) -> u32 {
+    value_reference(VARIABLES, name)
+}
+
+/// Value references of the inputs and outputs, for the partial derivatives.
+const THETA_VR: u32 = vr("theta");
+const Z_VR: u32 = vr("z");
+const U_VR: u32 = vr("u");
+const THETA_DOT_VR: u32 = vr("theta_dot_est");
+const Z_DOT_VR: u32 = vr("z_dot_est");
 
 /// Relative tolerance on `h == sample_period`.
 const PERIOD_TOLERANCE: f64 = 1e-9;
@@ -251,17 +264,13 @@ impl FmuModel for NonlinearController {
     }
 
     fn partial_derivative(&self, unknown: u32, known: u32) -> Option<f64> {
-        let (theta_vr, z_vr, u_vr, theta_dot_vr, z_dot_vr) = (0, 1, 2, 3, 4);
         let (du_dtheta, du_dz) = self.sampler.applied_output_partials(self.theta, self.z);
         let rate = self.sampler.rate_factor();
         match (unknown, known) {
-            (u, k) if u == u_vr && k == theta_vr => Some(du_dtheta),
-            (u, k) if u == u_vr && k == z_vr => Some(du_dz),
-            (d, k) if d == theta_dot_vr && k == theta_vr => Some(rate),
-            (d, k) if d == z_dot_vr && k == z_vr => Some(rate),
-            (d, k) if (d == theta_dot_vr || d == z_dot_vr) && (k == theta_vr || k == z_vr) => {
-                Some(0.0)
-            }
+            (U_VR, THETA_VR) => Some(du_dtheta),
+            (U_VR, Z_VR) => Some(du_dz),
+            (THETA_DOT_VR, THETA_VR) | (Z_DOT_VR, Z_VR) => Some(rate),
+            (THETA_DOT_VR | Z_DOT_VR, THETA_VR | Z_VR) => Some(0.0),
             _ => None,
         }
     }
