@@ -125,7 +125,13 @@ fn finite_difference_a(theta: f64, theta_dot: f64, u: f64) -> DMatrix<f64> {
     instance
         .set_up_experiment(harness::import::Experiment::default())
         .unwrap();
-    instance.set_float64(&[0], &[u]).unwrap();
+    let (_, input) = fmu
+        .model_description()
+        .variable("u")
+        .expect("the plant's input");
+    instance
+        .set_float64(&[input.value_reference], &[u])
+        .unwrap();
     instance.enter_initialization_mode().unwrap();
     instance.exit_initialization_mode().unwrap();
     assert!(
