@@ -5,7 +5,8 @@
 //! cosim sweep [SCENARIO.toml] [--config NAME|all]... [--law linear|nonlinear|both]
 //!             [--scan-step RAD] [--resolution RAD]
 //!             [--grid [--theta0 MIN:MAX:N] [--theta-dot0 MIN:MAX:N]]
-//!             [--set INSTANCE.VAR=VALUE]... [--threads N] [--full-runs]
+//!             [--plant-interface co-simulation|model-exchange [--solver euler|cvode]
+//!             [--rtol R]] [--set INSTANCE.VAR=VALUE]... [--threads N] [--full-runs]
 //!             [--shard I/N] [--out FILE.csv|FILE.json]
 //! cosim merge PART.json... --out FILE.csv|FILE.json
 //! ```
@@ -70,6 +71,21 @@ pub struct SweepArgs {
         allow_hyphen_values = true
     )]
     pub theta_dot0: Option<String>,
+    /// Run the study's plant through this interface: `model-exchange` integrates it with
+    /// the master's solver (--solver, --rtol) instead of its own integrator.
+    #[arg(long, value_name = "NAME", value_parser = ["co-simulation", "model-exchange"])]
+    pub plant_interface: Option<String>,
+    /// The plant's Model Exchange solver: `euler` or `cvode` [default: cvode].
+    #[arg(long, value_name = "NAME", value_parser = ["euler", "cvode"], requires = "plant_interface")]
+    pub solver: Option<String>,
+    /// CVODE's relative tolerance for the plant [default: 1e-5].
+    #[arg(
+        long,
+        value_name = "R",
+        requires = "plant_interface",
+        allow_hyphen_values = true
+    )]
+    pub rtol: Option<f64>,
     /// Override a start value in every configuration (after the configuration's
     /// own), e.g. `--set plant.l=0.25`. Repeatable.
     #[arg(long = "set", value_name = "INSTANCE.VAR=VALUE")]
@@ -94,6 +110,37 @@ pub struct SweepArgs {
     /// mode, out/sweep-grid.csv in the 2-D mode, out/sweep-part-I-of-N.json for a shard.
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
+}
+
+/// `--plant-interface`, `--solver` and `--rtol` into the plant's entry of the base
+/// scenario (the scenario check refuses bad values before anything runs).
+fn plant_interface(args: &SweepArgs, base: &mut Scenario) -> Result<()> {
+    use harness::scenario::{InterfaceChoice, SolverKind};
+    let Some(interface) = &args.plant_interface else {
+        return Ok(());
+    };
+    let plant =
+        base.fmus
+            .get_mut(an_choi::sweep::PLANT)
+            .ok_or_else(|| harness::Error::Argument {
+                option: "--plant-interface",
+                value: interface.clone(),
+                message: format!("the scenario has no instance `{}`", an_choi::sweep::PLANT),
+            })?;
+    plant.interface = Some(match interface.as_str() {
+        "model-exchange" => InterfaceChoice::ModelExchange,
+        _ => InterfaceChoice::CoSimulation,
+    });
+    if let Some(solver) = &args.solver {
+        plant.solver = Some(match solver.as_str() {
+            "euler" => SolverKind::Euler,
+            _ => SolverKind::Cvode,
+        });
+    }
+    if args.rtol.is_some() {
+        plant.rtol = args.rtol;
+    }
+    Ok(())
 }
 
 /// Options of `cosim merge`.
@@ -212,10 +259,11 @@ impl Reporter {
 
 /// `cosim sweep`.
 pub fn sweep(args: SweepArgs) -> Result<()> {
-    let base = match &args.scenario {
+    let mut base = match &args.scenario {
         Some(path) => Scenario::from_file(path)?,
         None => builtin(),
     };
+    plant_interface(&args, &mut base)?;
     if !(args.progress_interval.is_finite() && args.progress_interval > 0.0) {
         return Err(harness::Error::Argument {
             option: "--progress-interval",

@@ -414,8 +414,60 @@ fn bad_sweep_input_is_a_one_line_error() {
             "unknown variable `nope`",
         ),
         (&["sweep", "--threads", "0"][..], "--threads `0`"),
+        (
+            &[
+                "sweep",
+                "--plant-interface",
+                "model-exchange",
+                "--rtol",
+                "-1",
+            ][..],
+            "fmus.plant.rtol",
+        ),
     ] {
         let err = one_line_error(&cosim(args));
         assert!(err.contains(needle), "{args:?}: {err}");
     }
+    // Refused by the argument parser (exit code 2), naming the value or option.
+    for (args, needle) in [
+        (
+            &[
+                "sweep",
+                "--plant-interface",
+                "model-exchange",
+                "--solver",
+                "rk4",
+            ][..],
+            "invalid value 'rk4'",
+        ),
+        (&["sweep", "--rtol", "1e-6"][..], "--plant-interface"),
+    ] {
+        let output = cosim(args);
+        let err = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+}
+
+/// The study's plant as Model Exchange (CVODE at a tight tolerance) finds the rig's
+/// boundary where the Co-Simulation plant with its own integrator does.
+#[test]
+fn the_plant_as_model_exchange_finds_the_same_boundary() {
+    let boundary = |extra: &[&str]| -> String {
+        let mut args = vec!["sweep", "--config", "rig", "--law", "nonlinear"];
+        args.extend_from_slice(extra);
+        let output = cosim(&args);
+        assert!(output.status.success(), "{args:?}: {output:?}");
+        let text = String::from_utf8(output.stdout).unwrap();
+        let row = text
+            .lines()
+            .find(|l| l.starts_with("rig "))
+            .unwrap_or_else(|| panic!("no result row in {text}"));
+        row.split_whitespace().nth(2).unwrap().to_string()
+    };
+    let co_simulation = boundary(&[]);
+    let model_exchange = boundary(&["--plant-interface", "model-exchange", "--rtol", "1e-8"]);
+    assert_eq!(model_exchange, co_simulation);
+    let euler = boundary(&["--plant-interface", "model-exchange", "--solver", "euler"]);
+    assert!(!euler.is_empty());
 }
