@@ -74,6 +74,8 @@ pub struct Options {
     pub scale_rounds: usize,
     /// Rounds of the single-FMU runs against FMPy (0: skip).
     pub single_rounds: usize,
+    /// Rounds of the Model Exchange runs (0: skip).
+    pub me_rounds: usize,
 }
 
 pub fn bench(options: &Options) -> Result {
@@ -84,9 +86,11 @@ pub fn bench(options: &Options) -> Result {
         && options.grid_rounds == 0
         && options.scale_rounds == 0
         && options.single_rounds == 0
+        && options.me_rounds == 0
     {
         return Err(
-            "--rounds, --grid-rounds, --scale-rounds and --single-rounds are all 0: nothing to measure"
+            "--rounds, --grid-rounds, --scale-rounds, --single-rounds and --me-rounds are all 0: \
+             nothing to measure"
                 .to_string(),
         );
     }
@@ -113,6 +117,7 @@ pub fn bench(options: &Options) -> Result {
         scale::print_scale(&scale, load_average());
     }
     super::single::single_fmu_benchmark(&cosim, &python, &root, options.single_rounds)?;
+    super::model_exchange::model_exchange_benchmark(&cosim, &python, &root, options.me_rounds)?;
     Ok(())
 }
 

@@ -16,6 +16,7 @@ use std::path::Path;
 use std::process::{Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
+use bench_stats::Timing;
 use serde_json::Value;
 
 use super::Result;
@@ -172,4 +173,27 @@ fn getrusage_self_max_rss() -> u64 {
 #[cfg(not(unix))]
 fn getrusage_self_max_rss() -> u64 {
     0
+}
+
+/// One kind of run: a label and its command line (the program first).
+pub(crate) struct Case {
+    pub(crate) label: &'static str,
+    pub(crate) command: Vec<OsString>,
+    pub(crate) runs: Vec<ChildRun>,
+}
+
+impl Case {
+    pub(crate) fn timing(&self) -> Timing {
+        Timing::of_seconds(self.runs.iter().map(|r| r.wall.as_secs_f64()).collect())
+    }
+
+    /// The largest peak resident set size of its runs, MB.
+    pub(crate) fn peak_mb(&self) -> f64 {
+        self.runs.iter().map(|r| r.max_rss_bytes).max().unwrap_or(0) as f64 / 1e6
+    }
+}
+
+/// A command line from its parts.
+pub(crate) fn os(parts: &[&dyn AsRef<std::ffi::OsStr>]) -> Vec<OsString> {
+    parts.iter().map(|p| p.as_ref().to_owned()).collect()
 }

@@ -28,6 +28,7 @@
 mod bench;
 mod child;
 mod cross;
+mod model_exchange;
 mod scale;
 mod single;
 
@@ -98,6 +99,11 @@ enum Task {
         /// 0 skips them).
         #[arg(long, default_value_t = 3)]
         single_rounds: usize,
+        /// Rounds of the Model Exchange runs (BouncingBall and VanDerPol with CVODE
+        /// against FMPy's CVode, and the closed loop with the plant as Model Exchange;
+        /// 0 skips them).
+        #[arg(long, default_value_t = 3)]
+        me_rounds: usize,
         /// Helper mode, used by the benchmark itself: run COMMAND as a child and print
         /// its peak memory as JSON.
         #[arg(last = true, hide = true, value_name = "COMMAND")]
@@ -189,6 +195,7 @@ fn main() -> ExitCode {
             grid_rounds,
             scale_rounds,
             single_rounds,
+            me_rounds,
             ..
         } => bench::bench(&bench::Options {
             rounds,
@@ -198,6 +205,7 @@ fn main() -> ExitCode {
             grid_rounds,
             scale_rounds,
             single_rounds,
+            me_rounds,
         }),
         Task::Crosscheck => package_fmus().and_then(|paths| write_crosscheck_files(&paths)),
     };

@@ -23,14 +23,13 @@
 //! round; each is started by a fresh xtask in its helper mode, which reports its wall
 //! time and peak resident set size ([`super::child::measure_child`]).
 
-use std::ffi::OsString;
 use std::fmt::Write as _;
 use std::path::Path;
 
-use bench_stats::{Timing, format_duration, verdict};
+use bench_stats::{format_duration, verdict};
 
 use super::Result;
-use super::child::{ChildRun, measure_child};
+use super::child::{Case, measure_child, os};
 
 /// The input file's handling over the same run with constant inputs.
 const INPUT_OVER_CONSTANT: f64 = 1.3;
@@ -41,24 +40,6 @@ const ROWS_LONG: usize = 1_000_000;
 const ROWS_SHORT: usize = 1_000;
 const STOP_S: &str = "1000";
 const STEP_S: &str = "0.001";
-
-/// One kind of run: a label and its command line (the program first).
-struct Case {
-    label: &'static str,
-    command: Vec<OsString>,
-    runs: Vec<ChildRun>,
-}
-
-impl Case {
-    fn timing(&self) -> Timing {
-        Timing::of_seconds(self.runs.iter().map(|r| r.wall.as_secs_f64()).collect())
-    }
-
-    /// The largest peak resident set size of its runs, MB.
-    fn peak_mb(&self) -> f64 {
-        self.runs.iter().map(|r| r.max_rss_bytes).max().unwrap_or(0) as f64 / 1e6
-    }
-}
 
 /// Writes the input file of `rows` rows over 1000 s: the time, then
 /// `Float64_continuous_input = sin t` and `Float32_continuous_input = cos t`, or, when
@@ -75,10 +56,6 @@ fn write_input_file(path: &Path, rows: usize, constant: bool) -> Result {
         }
     }
     std::fs::write(path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
-}
-
-fn os(parts: &[&dyn AsRef<std::ffi::OsStr>]) -> Vec<OsString> {
-    parts.iter().map(|p| p.as_ref().to_owned()).collect()
 }
 
 /// Runs the single-FMU benchmark for `rounds` rounds and prints its table (0: skip).
