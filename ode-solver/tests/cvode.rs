@@ -241,31 +241,6 @@ fn a_nan_derivative_is_an_error_naming_the_state_and_time() {
 }
 
 #[test]
-fn a_nan_at_the_first_call_is_an_error() {
-    let err = run(Fault::InfiniteDerivative, 0.0);
-    assert!(
-        matches!(
-            err,
-            SolveError::NonFiniteDerivative {
-                index: 0,
-                t: 0.0,
-                value: f64::INFINITY
-            }
-        ),
-        "{err:?}"
-    );
-}
-
-#[test]
-fn a_nan_indicator_is_an_error() {
-    let err = run(Fault::NanIndicator, 0.3);
-    assert!(
-        matches!(err, SolveError::NonFiniteIndicator { index: 0, t, .. } if t >= 0.3),
-        "{err:?}"
-    );
-}
-
-#[test]
 fn errors_of_the_system_come_back_as_they_were() {
     let err = run(Fault::DerivativeError, 0.2);
     assert!(
@@ -276,38 +251,11 @@ fn errors_of_the_system_come_back_as_they_were() {
         err.to_string().contains("model error: no derivatives at"),
         "{err}"
     );
-    let err = run(Fault::IndicatorError, 0.2);
-    assert!(
-        matches!(
-            &err,
-            SolveError::System {
-                callback: Callback::Indicators,
-                ..
-            }
-        ),
-        "{err:?}"
-    );
 }
 
 #[test]
-fn a_panic_in_a_callback_does_not_cross_into_c() {
-    let err = run(Fault::DerivativePanic, 0.2);
-    assert!(
-        matches!(&err, SolveError::Panic { callback: Callback::Derivatives, message, .. } if message.starts_with("derivatives exploded")),
-        "{err:?}"
-    );
-    let err = run(Fault::IndicatorPanic, 0.0);
-    assert!(
-        matches!(
-            &err,
-            SolveError::Panic {
-                callback: Callback::Indicators,
-                t: 0.0,
-                ..
-            }
-        ),
-        "{err:?}"
-    );
+fn faults_of_the_system_are_errors_and_panics_do_not_cross_into_c() {
+    common::faults_are_errors(run);
 }
 
 #[test]

@@ -213,31 +213,6 @@ fn a_nan_derivative_is_an_error_naming_the_state_and_time() {
 }
 
 #[test]
-fn an_infinite_derivative_is_an_error() {
-    let err = run(Fault::InfiniteDerivative, 0.0);
-    assert!(
-        matches!(
-            err,
-            SolveError::NonFiniteDerivative {
-                index: 0,
-                t: 0.0,
-                value: f64::INFINITY
-            }
-        ),
-        "{err:?}"
-    );
-}
-
-#[test]
-fn a_nan_indicator_is_an_error() {
-    let err = run(Fault::NanIndicator, 0.3);
-    assert!(
-        matches!(err, SolveError::NonFiniteIndicator { index: 0, .. }),
-        "{err:?}"
-    );
-}
-
-#[test]
 fn errors_of_the_system_come_back_as_they_were() {
     let err = run(Fault::DerivativeError, 0.2);
     let SolveError::System {
@@ -251,33 +226,11 @@ fn errors_of_the_system_come_back_as_they_were() {
     assert!(*t >= 0.2 && *t < 0.4);
     assert!(source.0.starts_with("no derivatives at"));
     assert!(std::error::Error::source(&err).is_some());
-
-    let err = run(Fault::IndicatorError, 0.2);
-    assert!(
-        matches!(&err, SolveError::System { callback: Callback::Indicators, source, .. } if source.0.starts_with("no indicators")),
-        "{err:?}"
-    );
 }
 
 #[test]
-fn a_panicking_system_is_an_error() {
-    let err = run(Fault::DerivativePanic, 0.2);
-    assert!(
-        matches!(&err, SolveError::Panic { callback: Callback::Derivatives, message, .. } if message.starts_with("derivatives exploded")),
-        "{err:?}"
-    );
-    let err = run(Fault::IndicatorPanic, 0.0);
-    assert!(
-        matches!(
-            &err,
-            SolveError::Panic {
-                callback: Callback::Indicators,
-                t: 0.0,
-                ..
-            }
-        ),
-        "{err:?}"
-    );
+fn faults_of_the_system_are_errors() {
+    common::faults_are_errors(run);
 }
 
 #[test]

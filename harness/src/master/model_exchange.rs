@@ -325,7 +325,9 @@ impl MeState {
         }
         let mut t = t0;
         loop {
-            let time_event = self.next_time_event.filter(|&te| ns(te) < t1_ns);
+            // A time event at the end of the step ends it there, as an event (in a
+            // single-FMU run its point before the event is then recorded once).
+            let time_event = self.next_time_event.filter(|&te| ns(te) <= t1_ns);
             let mut target = time_event.unwrap_or(t1);
             // Never before a row of an input file that the step has passed.
             let row = inputs.as_deref().and_then(|i| i.next_row_ns(ns(t)));

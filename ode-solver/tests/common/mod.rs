@@ -3,7 +3,7 @@
 
 use std::fmt;
 
-use ode_solver::OdeSystem;
+use ode_solver::{Callback, OdeSystem, SolveError};
 
 /// The error the test systems return.
 #[derive(Debug, Clone, PartialEq)]
@@ -220,4 +220,49 @@ impl OdeSystem for Clock {
 /// The first bounce of a ball dropped from `h0`: `sqrt(2 h0 / g)`.
 pub fn fall_time(h0: f64) -> f64 {
     (2.0 * h0 / G).sqrt()
+}
+
+/// The faults that every solver reports alike, through `run` (a solver integrating a
+/// [`Faulty`] system with `fault` from time `from`): an infinite derivative at the
+/// first call, a NaN indicator, an indicator's error, and a panic in either callback.
+pub fn faults_are_errors(run: impl Fn(Fault, f64) -> SolveError<ModelError>) {
+    let err = run(Fault::InfiniteDerivative, 0.0);
+    assert!(
+        matches!(
+            err,
+            SolveError::NonFiniteDerivative {
+                index: 0,
+                t: 0.0,
+                value: f64::INFINITY
+            }
+        ),
+        "{err:?}"
+    );
+    let err = run(Fault::NanIndicator, 0.3);
+    assert!(
+        matches!(err, SolveError::NonFiniteIndicator { index: 0, t, .. } if t >= 0.3),
+        "{err:?}"
+    );
+    let err = run(Fault::IndicatorError, 0.2);
+    assert!(
+        matches!(&err, SolveError::System { callback: Callback::Indicators, source, .. } if source.0.starts_with("no indicators")),
+        "{err:?}"
+    );
+    let err = run(Fault::DerivativePanic, 0.2);
+    assert!(
+        matches!(&err, SolveError::Panic { callback: Callback::Derivatives, message, .. } if message.starts_with("derivatives exploded")),
+        "{err:?}"
+    );
+    let err = run(Fault::IndicatorPanic, 0.0);
+    assert!(
+        matches!(
+            &err,
+            SolveError::Panic {
+                callback: Callback::Indicators,
+                t: 0.0,
+                ..
+            }
+        ),
+        "{err:?}"
+    );
 }
