@@ -1,0 +1,405 @@
+"""`cosim run MODEL.fmu --interface model-exchange`: the master integrates an FMU
+itself, with explicit Euler or SUNDIALS CVODE, events and all.
+
+1. The Reference FMUs that have <ModelExchange> (FMI 2.0 BouncingBall, Dahlquist,
+   Feedthrough, Stair, VanDerPol; FMI 3.0 BouncingBall, Dahlquist, Feedthrough, Stair),
+   and Feedthrough (FMI 2.0 and 3.0) driven by the reference input file, each for the
+   start, stop and step of its reference result, with CVODE at --rtol 1e-6 and with
+   Euler whose step is the communication step:
+   a. within the FMI cross-check band of the reference result
+      (`fmpy.cross_check.validate_result`: around the reference a band 10 % of the
+      signal's range wide, widened by 10 samples either way on a 1000-sample grid; a
+      variable fails with more than 10 % of the result's samples outside it). The
+      reference result of Feedthrough was made without inputs; driven by the input
+      file, its reference is the file itself: every integer output equals the input
+      of its type, -128 .. before t = 1 s and 127 .. from t = 1 s on.
+   b. Euler: equal to FMPy's `simulate_fmu(fmi_type='ModelExchange', solver='Euler')`
+      given the same start, stop, output_interval and input: times within 1e-12 s,
+      Reals within 1e-12, the rest exactly. FMPy's Euler takes one step per output
+      interval, as ours does with --solver-step equal to the step.
+   c. CVODE: within the cross-check band of FMPy's CVode at the same rtol.
+   Where the two tools record differently by design, the comparison says so:
+   - FMPy's Euler keeps the event indicators from before an event, so the step after
+     a bounce sees a sign change that is none and handles an event that changes
+     nothing: a second, identical row at that time (BouncingBall: 0.46 and 0.47,
+     1.12 and 1.13, ...). Ours re-evaluates the indicators after every event. FMPy's
+     rows whose time repeats with identical values are collapsed into one.
+   - An input event from an input file is one row in ours (after the event, the
+     Co-Simulation rule); FMPy records the row before it as well, which is dropped.
+   - Stair ends itself in its event iteration at t = 9 s: ours records the row after
+     that last event (9, 10), as fmusim does and as the reference result ends; FMPy's
+     Model Exchange loop breaks without it and ends with (9, 9).
+2. Stair's time events (t = 1 .. 9 s, on the communication grid) are each two rows:
+   the counter before, then after.
+3. BouncingBall's first bounce (the first repeated time in the CSV) with CVODE at
+   --rtol 1e-8 is within 1e-6 s of sqrt(2 h0 / -g), h0 and g the model description's
+   start values.
+
+The fixtures are read from <repo root>/../shared/reference-fmus/; a missing file FAILS
+the test with the path where it was expected.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import read_model_description, simulate_fmu
+from fmpy.cross_check import validate_result
+
+from test_reference_fmus import (
+    REFERENCE_DIR,
+    TIME_TOLERANCE,
+    assert_time_close,
+    fmpy_value,
+    fmu_path,
+    load_model,
+    parse_value,
+    read_csv_file,
+    require_fixture,
+)
+from test_single_fmu import cosim_ok, structured
+
+CVODE_RTOL = 1e-6
+REAL_TOLERANCE = 1e-12
+TEXT_TYPES = ("String", "Binary")
+FLOAT_TYPES = ("Real", "Float64", "Float32")
+
+
+# ------------------------------------------------------------------ the cases
+@dataclass(frozen=True)
+class Case:
+    model: str
+    fmi: str
+    with_input: bool = False
+
+    @property
+    def id(self) -> str:
+        return f"fmi{self.fmi}-{self.model}" + ("-input" if self.with_input else "")
+
+
+CASES = [Case(m, "2") for m in ("BouncingBall", "Dahlquist", "Feedthrough", "Stair", "VanDerPol")]
+CASES += [Case(m, "3") for m in ("BouncingBall", "Dahlquist", "Feedthrough", "Stair")]
+CASES += [Case("Feedthrough", "2", True), Case("Feedthrough", "3", True)]
+IDS = [c.id for c in CASES]
+SOLVERS = ("cvode", "euler")
+
+
+def input_columns(case: Case, out_dir: Path) -> tuple[Path, np.ndarray, list[float]]:
+    """The reference input file, cut to the columns that are inputs of this build (the
+    FMI 2.0 Feedthrough has Int32_input only); FMPy's copy of it as a structured array
+    of the exact types; and its input-event times (where a column changes)."""
+    source = require_fixture(REFERENCE_DIR / "Feedthrough_in.csv")
+    lines = source.read_text().strip().splitlines()
+    header = lines[0].split(",")
+    md = read_model_description(str(fmu_path(case.model, case.fmi)))
+    inputs = {v.name for v in md.modelVariables if v.causality == "input"}
+    keep = [0] + [j for j, name in enumerate(header) if name in inputs]
+    assert len(keep) >= 2, f"{source}: no column names an input of {case.id}: {header}"
+    text = "\n".join(",".join(line.split(",")[j] for j in keep) for line in lines) + "\n"
+    path = out_dir / f"{case.id}_in.csv"
+    path.write_text(text)
+    kept = [header[j] for j in keep[1:]]
+    signals = structured(text, {n: getattr(np, n.split("_")[0].lower()) for n in kept})
+    rows = [line.split(",") for line in text.strip().splitlines()[1:]]
+    events = [float(b[0]) for a, b in zip(rows, rows[1:]) if a[1:] != b[1:] or a[0] == b[0]]
+    assert events, f"{path}: no input event"
+    return path, signals, events
+
+
+# ------------------------------------------------------------------ the runs
+@dataclass
+class Run:
+    stdout: str
+    times: list[float]
+    columns: dict[str, list]  # output name -> parsed values, one per row
+
+
+def read_run(csv_path: Path, outputs: dict[str, str], stdout: str) -> Run:
+    header, body = read_csv_file(csv_path)
+    # A single FMU's CSV: time, then its outputs by bare name in modelDescription order.
+    assert header == ["time", *outputs], f"{csv_path}: columns {header}, expected time and {list(outputs)}"
+    columns = {
+        n: [parse_value(row[j], outputs[n], f"{csv_path} row {k} {n}") for k, row in enumerate(body)]
+        for j, n in enumerate(outputs, start=1)
+    }
+    return Run(stdout, [float(row[0]) for row in body], columns)
+
+
+def run_me(case: Case, solver: str, out_dir: Path):
+    """Our Model Exchange run of `case` with `solver`; returns (Model, Run, the input
+    file's signals and events, or None)."""
+    m = load_model(case.model, case.fmi)
+    md = read_model_description(str(m.path))
+    assert md.modelExchange is not None, f"{m.path} has no <ModelExchange>"
+    e = m.experiment
+    csv_path = out_dir / f"{case.id}-{solver}.csv"
+    args = [
+        "run", str(m.path), "--interface", "model-exchange", "--solver", solver,
+        "--start-time", repr(e.start), "--stop-time", repr(e.stop), "--step", repr(e.step),
+        "--csv", str(csv_path), "--no-mcap",
+    ]
+    args += ["--rtol", repr(CVODE_RTOL)] if solver == "cvode" else ["--solver-step", repr(e.step)]
+    inputs = None
+    if case.with_input:
+        path, signals, events = input_columns(case, out_dir)
+        args += ["--input-file", str(path)]
+        inputs = (signals, events)
+    proc = cosim_ok(args)
+    return m, read_run(csv_path, m.outputs, proc.stdout), inputs
+
+
+def fmpy_me(case: Case, solver: str, out_dir: Path):
+    """FMPy's Model Exchange run of `case` with the same start, stop, output interval,
+    input and (CVode) rtol."""
+    m = load_model(case.model, case.fmi)
+    e = m.experiment
+    kwargs = dict(
+        fmi_type="ModelExchange",
+        start_time=e.start,
+        stop_time=e.stop,
+        output_interval=e.step,
+    )
+    if solver == "cvode":
+        kwargs.update(solver="CVode", relative_tolerance=CVODE_RTOL)
+    else:
+        # One Euler step per output interval (FMPy's step_size is only checked to
+        # divide it).
+        kwargs.update(solver="Euler", step_size=e.step)
+    if case.with_input:
+        kwargs["input"] = input_columns(case, out_dir)[1]
+    return simulate_fmu(str(m.path), **kwargs)
+
+
+@pytest.fixture(scope="module")
+def ours(tmp_path_factory):
+    out_dir = tmp_path_factory.mktemp("cosim-me")
+    cache = {}
+
+    def get(case: Case, solver: str):
+        if (case, solver) not in cache:
+            cache[case, solver] = run_me(case, solver, out_dir)
+        return cache[case, solver]
+
+    return get
+
+
+@pytest.fixture(scope="module")
+def fmpy(tmp_path_factory):
+    out_dir = tmp_path_factory.mktemp("fmpy-me")
+    cache = {}
+
+    def get(case: Case, solver: str):
+        if (case, solver) not in cache:
+            cache[case, solver] = fmpy_me(case, solver, out_dir)
+        return cache[case, solver]
+
+    return get
+
+
+# ------------------------------------------------------- rows and the band
+def as_float(value) -> float:
+    if isinstance(value, str):  # a Boolean's text
+        assert value in ("true", "false"), value
+        return 1.0 if value == "true" else 0.0
+    return float(value)
+
+
+def band_array(times, columns: dict[str, list]) -> np.ndarray:
+    """Time and the numeric columns as a structured float array, as the cross-check
+    validation reads results."""
+    array = np.zeros(len(times), dtype=[("time", np.float64)] + [(n, np.float64) for n in columns])
+    array["time"] = times
+    for name, values in columns.items():
+        array[name] = [as_float(v) for v in values]
+    return array
+
+
+def numeric(outputs: dict[str, str]) -> list[str]:
+    return [n for n, t in outputs.items() if t not in TEXT_TYPES]
+
+
+def assert_in_band(result: np.ndarray, reference: np.ndarray, where: str) -> None:
+    # The band spans the reference's own time range (Stair's ends at 9 s).
+    with warnings.catch_warnings():
+        # SciPy warns about the module path FMPy imports its filters from.
+        warnings.simplefilter("ignore", DeprecationWarning)
+        problem = validate_result(result, reference, reference["time"][0], reference["time"][-1])
+    assert problem is None, f"{where}: {problem}"
+
+
+def fmpy_rows(result, names: list[str], types: dict[str, str]) -> list[tuple[float, tuple]]:
+    return [
+        (float(row["time"]), tuple(fmpy_value(row[n], types[n]) for n in names))
+        for row in result
+    ]
+
+
+def our_rows(run: Run, names: list[str]) -> list[tuple[float, tuple]]:
+    return [(t, tuple(run.columns[n][k] for n in names)) for k, t in enumerate(run.times)]
+
+
+def collapse_identical_repeats(rows):
+    """FMPy's Euler handles a spurious event one step after each real one (see the
+    module docstring): the same time again with the same values. Those rows go."""
+    kept = []
+    for t, values in rows:
+        if kept and kept[-1][0] == t and kept[-1][1] == values:
+            continue
+        kept.append((t, values))
+    return kept
+
+
+def drop_rows_before_input_events(rows, events: list[float], where: str):
+    """FMPy records an input event as two rows, before and after; ours only the
+    second (the Co-Simulation rule). The first of FMPy's two goes."""
+    for t_event in events:
+        at = [k for k, (t, _) in enumerate(rows) if abs(t - t_event) <= TIME_TOLERANCE]
+        assert len(at) == 2, f"{where}: FMPy has {len(at)} rows at the input event t = {t_event}"
+        del rows[at[0]]
+    return rows
+
+
+def first_difference(got, want) -> str:
+    for k, (g, w) in enumerate(zip(got, want)):
+        if abs(g[0] - w[0]) > TIME_TOLERANCE or g[1] != w[1]:
+            return f"row {k}: cosim {g}, FMPy {w}"
+    return "the end of the shorter"
+
+
+def assert_rows_equal(got, want, types: list[str], where: str) -> None:
+    assert len(got) == len(want), (
+        f"{where}: cosim {len(got)} rows, FMPy {len(want)}; the first difference at {first_difference(got, want)}"
+    )
+    for k, ((t, values), (t_fmpy, values_fmpy)) in enumerate(zip(got, want)):
+        assert_time_close(t, t_fmpy, f"{where} row {k}")
+        for type_, a, b in zip(types, values, values_fmpy):
+            same = abs(float(a) - float(b)) <= REAL_TOLERANCE if type_ in FLOAT_TYPES else a == b
+            assert same, f"{where} row {k} (t = {t}): cosim {values}, FMPy {values_fmpy}"
+
+
+def split_stair_tail(rows, where: str):
+    """Stair ends itself in the event iteration at 9 s: ours ends (9, 9), (9, 10), the
+    reference result ends (9, 10), and FMPy's Model Exchange run breaks out of the
+    event iteration without recording the row after the event, ending (9, 9). Returns
+    our rows without that last one, to compare with FMPy's."""
+    (t_before, before), (t_after, after) = rows[-2], rows[-1]
+    assert_time_close(t_before, 9.0, f"{where}: the row before the last event")
+    assert_time_close(t_after, 9.0, f"{where}: the row after the last event")
+    assert before == (9,) and after == (10,), f"{where}: the run ends {rows[-2:]}, expected (9, 9), (9, 10)"
+    return rows[:-1]
+
+
+# ------------------------------------------------------------- 1a. the reference
+@pytest.mark.parametrize("solver", SOLVERS)
+@pytest.mark.parametrize("case", CASES, ids=IDS)
+def test_within_the_cross_check_band_of_the_reference_result(ours, case, solver):
+    m, run, inputs = ours(case, solver)
+    names = numeric(m.outputs)
+    where = f"{case.id} ({solver})"
+    assert len(run.times) >= 2, f"{where}: {len(run.times)} rows"
+    assert_time_close(run.times[0], m.reference_times[0], f"{where}: the first row")
+    assert_time_close(run.times[-1], m.reference_times[-1], f"{where}: the last row")
+    # Text outputs have no band: they are what the reference has, at every row.
+    for name in (n for n, t in m.outputs.items() if t in TEXT_TYPES):
+        assert set(run.columns[name]) == set(m.reference[name]), f"{where}.{name}: {set(run.columns[name])}"
+    if not case.with_input:
+        result = band_array(run.times, {n: run.columns[n] for n in names})
+        reference = band_array(m.reference_times, {n: m.reference[n] for n in names})
+        assert_in_band(result, reference, where)
+        return
+    # Driven by the input file, the reference is the file: each integer output is the
+    # input of its type, held, the new value from the input event on (one row there).
+    signals, events = inputs
+    assert events == [1.0], events
+    driven = [n for n in signals.dtype.names[1:]]
+    for name in driven:
+        output = name.replace("_input", "_output")
+        for k, t in enumerate(run.times):
+            row = 0 if t < events[0] - TIME_TOLERANCE else 1
+            want = int(signals[name][row])
+            assert run.columns[output][k] == want, f"{where}.{output} at t = {t}: {run.columns[output][k]}, input {want}"
+    # The input event is one row, after the event: no time repeats.
+    assert len(set(run.times)) == len(run.times), f"{where}: repeated times {run.times}"
+    # The outputs the file does not drive stay at the reference's values.
+    for name in (n for n in names if n.replace("_output", "_input") not in driven):
+        assert set(run.columns[name]) == set(m.reference[name]), f"{where}.{name}: {set(run.columns[name])}"
+
+
+# --------------------------------------------------------------- 1b. FMPy's Euler
+@pytest.mark.parametrize("case", CASES, ids=IDS)
+def test_euler_equals_fmpy_euler(ours, fmpy, case):
+    m, run, inputs = ours(case, "euler")
+    events = inputs[1] if inputs else []
+    result = fmpy(case, "euler")
+    names = numeric(m.outputs)
+    types = [m.outputs[n] for n in names]
+    where = f"{case.id} (Euler)"
+    got = our_rows(run, names)
+    want = collapse_identical_repeats(fmpy_rows(result, names, m.outputs))
+    want = drop_rows_before_input_events(want, events, where)
+    if case.model == "Stair":
+        assert want[-1][1] == (9,) and abs(want[-1][0] - 9.0) <= TIME_TOLERANCE, f"FMPy's Stair ends {want[-2:]}"
+        got = split_stair_tail(got, where)
+    assert_rows_equal(got, want, types, where)
+    if case.model == "BouncingBall":
+        # The bounces are there: two rows at each, v changes sign.
+        bounces = [k for k in range(1, len(got)) if got[k][0] == got[k - 1][0]]
+        assert len(bounces) >= 5, f"{where}: {len(bounces)} bounces"
+        assert all(got[k - 1][1][1] < 0 < got[k][1][1] for k in bounces)
+
+
+# --------------------------------------------------------------- 1c. FMPy's CVode
+@pytest.mark.parametrize("case", CASES, ids=IDS)
+def test_cvode_within_the_band_of_fmpy_cvode(ours, fmpy, case):
+    m, run, _ = ours(case, "cvode")
+    result = fmpy(case, "cvode")
+    names = numeric(m.outputs)
+    where = f"{case.id} (CVODE against FMPy's CVode)"
+    theirs = band_array(result["time"], {n: [fmpy_value(v, m.outputs[n]) for v in result[n]] for n in names})
+    assert_in_band(band_array(run.times, {n: run.columns[n] for n in names}), theirs, where)
+    if case.model == "Stair":
+        split_stair_tail(our_rows(run, names), where)
+        assert tuple(result[-1]) == (9.0, 9), f"FMPy's Stair ends {result[-2:]}"
+
+
+# ------------------------------------------------------- 2. Stair's time events
+@pytest.mark.parametrize("solver", SOLVERS)
+@pytest.mark.parametrize("fmi", ("2", "3"))
+def test_each_time_event_of_stair_is_two_rows(ours, fmi, solver):
+    _, run, _ = ours(Case("Stair", fmi), solver)
+    rows = our_rows(run, ["counter"])
+    for second in range(1, 10):
+        at = [values[0] for t, values in rows if abs(t - second) <= TIME_TOLERANCE]
+        assert at == [second, second + 1], (
+            f"fmi{fmi}-Stair ({solver}): the rows at the time event t = {second} s hold the counter {at}, "
+            f"expected {[second, second + 1]} (before, then after the event)"
+        )
+    # Between the events, one row per communication point: 0 .. 9 s at 0.2 s.
+    assert len(rows) == 46 + 9, f"fmi{fmi}-Stair ({solver}): {len(rows)} rows, expected 46 points and 9 events"
+
+
+# ------------------------------------------------------------ 3. the first bounce
+@pytest.mark.parametrize("fmi", ("2", "3"))
+def test_the_first_bounce_is_at_the_analytic_time(tmp_path, fmi):
+    m = load_model("BouncingBall", fmi)
+    path = m.path
+    variables = {v.name: v for v in read_model_description(str(path)).modelVariables}
+    h0, g = float(variables["h"].start), float(variables["g"].start)
+    assert h0 > 0 > g, (h0, g)
+    expected = math.sqrt(2 * h0 / -g)
+    csv_path = tmp_path / "bounce.csv"
+    proc = cosim_ok(["run", str(path), "--interface", "model-exchange", "--rtol", "1e-8", "--csv", str(csv_path), "--no-mcap"])
+    run = read_run(csv_path, m.outputs, proc.stdout)
+    k = next((k for k in range(1, len(run.times)) if run.times[k] == run.times[k - 1]), None)
+    assert k is not None, f"FMI {fmi} BouncingBall: no repeated time in {csv_path}"
+    # It is the bounce: the ball on the floor, falling before and rising after.
+    assert abs(run.columns["h"][k - 1]) < 1e-6 and run.columns["v"][k - 1] < 0 < run.columns["v"][k]
+    error = abs(run.times[k] - expected)
+    assert error <= 1e-6, (
+        f"FMI {fmi} BouncingBall bounces at {run.times[k]!r} s, analytic {expected!r} s (error {error:.3e} s)"
+    )
