@@ -1,5 +1,6 @@
 """`cosim run MODEL.fmu --interface model-exchange`: the master integrates an FMU
-itself, with explicit Euler or SUNDIALS CVODE, events and all.
+itself, with explicit Euler or SUNDIALS CVODE, events and all, and in a scenario mixes
+such an instance with Co-Simulation ones.
 
 1. The Reference FMUs that have <ModelExchange> (FMI 2.0 BouncingBall, Dahlquist,
    Feedthrough, Stair, VanDerPol; FMI 3.0 BouncingBall, Dahlquist, Feedthrough, Stair),
@@ -34,14 +35,23 @@ itself, with explicit Euler or SUNDIALS CVODE, events and all.
 3. BouncingBall's first bounce (the first repeated time in the CSV) with CVODE at
    --rtol 1e-8 is within 1e-6 s of sqrt(2 h0 / -g), h0 and g the model description's
    start values.
+4. The plant alone as Model Exchange (CVODE, --rtol 1e-10), open loop from
+   theta0 = 0.1 rad for 10 s, is within 1e-7 rad (and 1e-7 m) of the SciPy solution
+   of tests/python/reference.py (DOP853 at 1e-12; CVODE's own error at rtol 1e-10 is
+   a few 1e-8 rad); its FMI 2.0 and 3.0 builds give the same CSV bit for bit.
+5. The closed loop of scenarios/default.toml with the plant as Model Exchange (CVODE,
+   rtol 1e-10) beside the Co-Simulation controller: theta within 1e-6 rad of the
+   default scenario's (the plant as Co-Simulation) at every point.
 
-The fixtures are read from <repo root>/../shared/reference-fmus/; a missing file FAILS
-the test with the path where it was expected.
+The fixtures are read from <repo root>/../shared/reference-fmus/ and target/fmu/; a
+missing file FAILS the test with the path where it was expected.
 """
 
 from __future__ import annotations
 
+import json
 import math
+import tomllib
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -51,6 +61,8 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.cross_check import validate_result
 
+import reference as ref
+from fmu_support import FMU_DIR, PLANT_FMU, REPO_ROOT, require_file
 from test_reference_fmus import (
     REFERENCE_DIR,
     TIME_TOLERANCE,
@@ -403,3 +415,98 @@ def test_the_first_bounce_is_at_the_analytic_time(tmp_path, fmi):
     assert error <= 1e-6, (
         f"FMI {fmi} BouncingBall bounces at {run.times[k]!r} s, analytic {expected!r} s (error {error:.3e} s)"
     )
+
+
+# ------------------------------------------------- 4. the plant alone, open loop
+PLANT_FMI3 = FMU_DIR / "fmi3" / "InvertedPendulum.fmu"
+PLANT_OUTPUTS = {n: "Real" for n in ("theta", "theta_dot", "z", "z_dot", "theta_enc", "z_enc")}
+
+
+def plant_open_loop(path: Path, csv_path: Path):
+    proc = cosim_ok([
+        "run", str(require_file(path)), "--interface", "model-exchange", "--solver", "cvode", "--rtol", "1e-10",
+        "--set", "theta0=0.1", "--start-time", "0", "--stop-time", "10", "--step", "0.02",
+        "--csv", str(csv_path), "--no-mcap",
+    ])
+    return proc, read_csv_file(csv_path)
+
+
+def test_the_plant_as_model_exchange_matches_scipy(tmp_path):
+    md = read_model_description(str(require_file(PLANT_FMU)))
+    assert md.modelExchange is not None and md.coSimulation is not None
+    assert {"theta0", "u"} <= {v.name for v in md.modelVariables}
+    proc, _ = plant_open_loop(PLANT_FMU, tmp_path / "plant.csv")
+    assert "`InvertedPendulum` runs as Model Exchange (CVODE, rtol 1e-10" in proc.stdout, proc.stdout
+    run = read_run(tmp_path / "plant.csv", PLANT_OUTPUTS, proc.stdout)
+    t = np.array(run.times)
+    assert len(t) == 501 and np.allclose(t, np.arange(501) * 0.02, rtol=0, atol=1e-12)
+    y = ref.simulate_open_loop([0.1, 0.0, 0.0, 0.0], 0.0, t)
+    theta_error = np.max(np.abs(np.array(run.columns["theta"]) - y[0]))
+    z_error = np.max(np.abs(np.array(run.columns["z"]) - y[2]))
+    assert theta_error <= 1e-7, f"theta: max error {theta_error:.3e} rad against SciPy"
+    assert z_error <= 1e-7, f"z: max error {z_error:.3e} m against SciPy"
+    # Not a trajectory that stays put: released from 0.1 rad, the pendulum falls over.
+    assert np.max(np.abs(run.columns["theta"])) > 3.0
+
+
+def test_the_fmi2_and_fmi3_plants_give_the_same_trajectory(tmp_path):
+    _, (header2, body2) = plant_open_loop(PLANT_FMU, tmp_path / "fmi2.csv")
+    _, (header3, body3) = plant_open_loop(PLANT_FMI3, tmp_path / "fmi3.csv")
+    assert header2 == header3 == ["time", *PLANT_OUTPUTS], (header2, header3)
+    assert len(body2) == len(body3) == 501
+    # The CSV holds each double's shortest round-trip text: equal text, equal bits.
+    for k, (a, b) in enumerate(zip(body2, body3)):
+        assert a == b, f"row {k}: FMI 2.0 {a}, FMI 3.0 {b}"
+
+
+# --------------------------------------------------------- 5. the closed loop
+def toml_value(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(value)
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, dict):
+        return "{ " + ", ".join(f"{k} = {toml_value(v)}" for k, v in value.items()) + " }"
+    raise TypeError(f"no TOML for {value!r}")
+
+
+def write_scenario(scenario: dict, path: Path) -> None:
+    """The scenario's tables (scalars, [fmus.<name>], [[connections]]) as TOML."""
+    lines = [f"{k} = {toml_value(v)}" for k, v in scenario.items() if not isinstance(v, (dict, list))]
+    for name, entry in scenario["fmus"].items():
+        lines += ["", f"[fmus.{name}]"] + [f"{k} = {toml_value(v)}" for k, v in entry.items()]
+    for connection in scenario["connections"]:
+        lines += ["", "[[connections]]"] + [f"{k} = {toml_value(v)}" for k, v in connection.items()]
+    path.write_text("\n".join(lines) + "\n")
+    assert tomllib.loads(path.read_text()) == scenario, f"{path} does not read back as the scenario written"
+
+
+def theta_of(csv_path: Path) -> tuple[list[float], list[float]]:
+    header, body = read_csv_file(csv_path)
+    j = header.index("plant.theta")
+    return [float(r[0]) for r in body], [float(r[j]) for r in body]
+
+
+def test_the_closed_loop_with_the_plant_as_model_exchange(tmp_path):
+    default = REPO_ROOT / "scenarios" / "default.toml"
+    scenario = tomllib.loads(default.read_text())
+    # The scenario's paths are relative to its directory; this copy lives elsewhere.
+    for entry in scenario["fmus"].values():
+        entry["path"] = str(require_file((default.parent / entry["path"]).resolve()))
+    scenario["fmus"]["plant"].update(interface="model-exchange", solver="cvode", rtol=1e-10)
+    me_scenario = tmp_path / "plant-me.toml"
+    write_scenario(scenario, me_scenario)
+
+    cs = cosim_ok(["run", str(default), "--csv", str(tmp_path / "cs.csv"), "--no-mcap"])
+    me = cosim_ok(["run", str(me_scenario), "--csv", str(tmp_path / "me.csv"), "--no-mcap"])
+    assert "`plant` runs as Model Exchange (CVODE, rtol 1e-10" in me.stdout, me.stdout
+    assert "Model Exchange" not in cs.stdout, cs.stdout
+    t_cs, theta_cs = theta_of(tmp_path / "cs.csv")
+    t_me, theta_me = theta_of(tmp_path / "me.csv")
+    assert len(t_cs) == len(t_me) == 501 and t_cs == t_me
+    difference = np.max(np.abs(np.array(theta_me) - np.array(theta_cs)))
+    assert difference <= 1e-6, f"theta: Model Exchange plant against Co-Simulation plant, max difference {difference:.3e} rad"
+    # The controller brings the pendulum up from 1 rad: the loop is doing something.
+    assert theta_cs[0] == 1.0 and abs(theta_cs[-1]) < 0.01
