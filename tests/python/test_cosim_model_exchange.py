@@ -42,6 +42,10 @@ such an instance with Co-Simulation ones.
 5. The closed loop of scenarios/default.toml with the plant as Model Exchange (CVODE,
    rtol 1e-10) beside the Co-Simulation controller: theta within 1e-6 rad of the
    default scenario's (the plant as Co-Simulation) at every point.
+6. The summary's note: an FMU with both interfaces runs as Co-Simulation unless told
+   otherwise; --interface model-exchange names the solver and its settings; a copy
+   with the <CoSimulation> element removed runs as Model Exchange by itself, and gives
+   the same CSV as the original told --interface model-exchange.
 
 The fixtures are read from <repo root>/../shared/reference-fmus/ and target/fmu/; a
 missing file FAILS the test with the path where it was expected.
@@ -51,8 +55,10 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import tomllib
 import warnings
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -510,3 +516,55 @@ def test_the_closed_loop_with_the_plant_as_model_exchange(tmp_path):
     assert difference <= 1e-6, f"theta: Model Exchange plant against Co-Simulation plant, max difference {difference:.3e} rad"
     # The controller brings the pendulum up from 1 rad: the loop is doing something.
     assert theta_cs[0] == 1.0 and abs(theta_cs[-1]) < 0.01
+
+
+# --------------------------------------------------------- 6. the summary note
+def notes(stdout: str) -> list[str]:
+    return [line.removeprefix("note:").strip() for line in stdout.splitlines() if line.startswith("note:")]
+
+
+def model_exchange_only(source: Path, target: Path) -> Path:
+    """A copy of the FMU whose modelDescription.xml has no <CoSimulation> element."""
+    with zipfile.ZipFile(source) as zin, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            if item.filename == "modelDescription.xml":
+                element = r"\s*<CoSimulation\b(?:[^>]*/>|[^>]*>.*?</CoSimulation>)"
+                text, n = re.subn(element, "", data.decode("utf-8"), flags=re.S)
+                assert n == 1, f"{source}: {n} <CoSimulation> elements"
+                data = text.encode("utf-8")
+            zout.writestr(item, data)
+    md = read_model_description(str(target))
+    assert md.coSimulation is None and md.modelExchange is not None
+    return target
+
+
+def test_the_note_says_which_interface_runs(tmp_path):
+    path = fmu_path("BouncingBall", "2")
+    default = cosim_ok(["run", str(path), "--no-mcap"])
+    assert notes(default.stdout) == [
+        "`BouncingBall` runs as Co-Simulation (--interface model-exchange integrates it here)"
+    ], default.stdout
+    cvode = cosim_ok(["run", str(path), "--interface", "model-exchange", "--no-mcap"])
+    assert notes(cvode.stdout) == [
+        "`BouncingBall` runs as Model Exchange (CVODE, rtol 1e-5, atol rtol × nominal, max step 0.01 s)"
+    ], cvode.stdout
+    euler = cosim_ok([
+        "run", str(path), "--interface", "model-exchange", "--solver", "euler", "--solver-step", "0.001", "--no-mcap",
+    ])
+    assert notes(euler.stdout) == ["`BouncingBall` runs as Model Exchange (Euler, step 0.001 s)"], euler.stdout
+
+
+def test_an_fmu_with_model_exchange_only_runs_as_model_exchange(tmp_path):
+    original = fmu_path("BouncingBall", "2")
+    copy = model_exchange_only(original, tmp_path / "BouncingBall.fmu")
+    alone = cosim_ok(["run", str(copy), "--csv", str(tmp_path / "alone.csv"), "--no-mcap"])
+    assert notes(alone.stdout) == [
+        "`BouncingBall` runs as Model Exchange (CVODE, rtol 1e-5, atol rtol × nominal, max step 0.01 s)"
+    ], alone.stdout
+    # The same run as the original's through --interface model-exchange.
+    told = cosim_ok([
+        "run", str(original), "--interface", "model-exchange", "--csv", str(tmp_path / "told.csv"), "--no-mcap",
+    ])
+    assert (tmp_path / "alone.csv").read_text() == (tmp_path / "told.csv").read_text()
+    assert "Model Exchange" in told.stdout
