@@ -832,24 +832,28 @@ fn read_owned<T>(
     result
 }
 
-/// Reads all elements of one variable of a number kind into `value`, through a stack
-/// buffer for scalars and small arrays.
+/// Calls `f` with a buffer of `n` values: on the stack for scalars and small arrays, on
+/// the heap for the others.
+fn with_buffer<T: Default + Copy, R>(n: usize, f: impl FnOnce(&mut [T]) -> R) -> R {
+    let mut small = [T::default(); 16];
+    if n <= small.len() {
+        f(&mut small[..n])
+    } else {
+        f(&mut vec![T::default(); n])
+    }
+}
+
+/// Reads all elements of one variable of a number kind into `value`.
 macro_rules! get_numeric {
     ($instance:expr, $vr:expr, $value:expr, $variant:ident, $t:ty, $get:ident, $set:ident) => {{
         let items = elements_mut($value);
-        let mut small = [<$t>::default(); 16];
-        let mut large = Vec::new();
-        let buffer: &mut [$t] = if items.len() <= small.len() {
-            &mut small[..items.len()]
-        } else {
-            large.resize(items.len(), <$t>::default());
-            &mut large
-        };
-        $instance.$get(&[$vr], buffer)?;
-        for (item, &v) in items.iter_mut().zip(buffer.iter()) {
-            *item = Value::$variant(v);
-        }
-        Ok(())
+        with_buffer::<$t, _>(items.len(), |buffer| {
+            $instance.$get(&[$vr], buffer)?;
+            for (item, &v) in items.iter_mut().zip(buffer.iter()) {
+                *item = Value::$variant(v);
+            }
+            Ok(())
+        })
     }};
 }
 
@@ -857,31 +861,25 @@ macro_rules! get_numeric {
 macro_rules! set_numeric {
     ($instance:expr, $vr:expr, $value:expr, $variant:ident, $t:ty, $get:ident, $set:ident) => {{
         let items = elements($value);
-        let mut small = [<$t>::default(); 16];
-        let mut large = Vec::new();
-        let buffer: &mut [$t] = if items.len() <= small.len() {
-            &mut small[..items.len()]
-        } else {
-            large.resize(items.len(), <$t>::default());
-            &mut large
-        };
-        for (slot, v) in buffer.iter_mut().zip(items) {
-            match v {
-                Value::$variant(x) => *slot = *x,
-                other => {
-                    return Err($instance.refused(
-                        $instance.names().set,
-                        Status::Error,
-                        format!(
-                            "a {} value for a {} variable",
-                            other.type_name(),
-                            stringify!($variant)
-                        ),
-                    ));
+        with_buffer::<$t, _>(items.len(), |buffer| {
+            for (slot, v) in buffer.iter_mut().zip(items) {
+                match v {
+                    Value::$variant(x) => *slot = *x,
+                    other => {
+                        return Err($instance.refused(
+                            $instance.names().set,
+                            Status::Error,
+                            format!(
+                                "a {} value for a {} variable",
+                                other.type_name(),
+                                stringify!($variant)
+                            ),
+                        ));
+                    }
                 }
             }
-        }
-        $instance.$set(&[$vr], buffer)
+            $instance.$set(&[$vr], buffer)
+        })
     }};
 }
 

@@ -197,3 +197,43 @@ impl Case {
 pub(crate) fn os(parts: &[&dyn AsRef<std::ffi::OsStr>]) -> Vec<OsString> {
     parts.iter().map(|p| p.as_ref().to_owned()).collect()
 }
+
+impl Case {
+    /// A case not yet run.
+    pub(crate) fn new(label: &'static str, command: Vec<OsString>) -> Case {
+        Case {
+            label,
+            command,
+            runs: Vec::new(),
+        }
+    }
+}
+
+/// Runs every case once per round, in an order that alternates from round to round.
+pub(crate) fn run_rounds(cases: &mut [Case], rounds: usize, root: &Path) -> Result {
+    for round in 1..=rounds {
+        let mut order: Vec<usize> = (0..cases.len()).collect();
+        if round % 2 == 0 {
+            order.reverse();
+        }
+        for i in order {
+            eprintln!("==> round {round}/{rounds}: {}", cases[i].label);
+            let run = measure_child(&cases[i].command, root, cases[i].label)?;
+            cases[i].runs.push(run);
+        }
+    }
+    Ok(())
+}
+
+/// Prints one line per case: its label, median and minimum wall time.
+pub(crate) fn print_timings(cases: &[Case]) {
+    for case in cases {
+        let t = case.timing();
+        println!(
+            "{:<58} {:>10} {:>10}",
+            case.label,
+            bench_stats::format_duration(t.median_s),
+            bench_stats::format_duration(t.min_s)
+        );
+    }
+}

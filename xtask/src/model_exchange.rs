@@ -20,10 +20,10 @@
 use std::path::Path;
 use std::process::Command;
 
-use bench_stats::{format_duration, verdict};
+use bench_stats::verdict;
 
 use super::Result;
-use super::child::{Case, measure_child, os};
+use super::child::{Case, os, print_timings, run_rounds};
 
 /// FMPy's time over cosim's, at least.
 const FMPY_OVER_COSIM: f64 = 10.0;
@@ -113,48 +113,32 @@ pub fn model_exchange_benchmark(cosim: &Path, python: &Path, root: &Path, rounds
         };
         let default = scenarios.join("default.toml");
         let mut cases = vec![
-            Case {
-                label: "cosim, BouncingBall ME, CVODE rtol 1e-6, 3 s at 0.01 s",
-                command: cosim_me(&ball, "3", "0.01"),
-                runs: Vec::new(),
-            },
-            Case {
-                label: "FMPy, BouncingBall ME, CVode rtol 1e-6",
-                command: fmpy_me(&ball, "3", "0.01"),
-                runs: Vec::new(),
-            },
-            Case {
-                label: "cosim, VanDerPol ME, CVODE rtol 1e-6, 20 s at 0.01 s",
-                command: cosim_me(&vdp, "20", "0.01"),
-                runs: Vec::new(),
-            },
-            Case {
-                label: "FMPy, VanDerPol ME, CVode rtol 1e-6",
-                command: fmpy_me(&vdp, "20", "0.01"),
-                runs: Vec::new(),
-            },
-            Case {
-                label: "cosim, closed loop, plant as ME (CVODE rtol 1e-10)",
-                command: os(&[&cosim, &"run", &me_scenario, &"--no-mcap"]),
-                runs: Vec::new(),
-            },
-            Case {
-                label: "cosim, closed loop, plant as Co-Simulation",
-                command: os(&[&cosim, &"run", &default, &"--no-mcap"]),
-                runs: Vec::new(),
-            },
+            Case::new(
+                "cosim, BouncingBall ME, CVODE rtol 1e-6, 3 s at 0.01 s",
+                cosim_me(&ball, "3", "0.01"),
+            ),
+            Case::new(
+                "FMPy, BouncingBall ME, CVode rtol 1e-6",
+                fmpy_me(&ball, "3", "0.01"),
+            ),
+            Case::new(
+                "cosim, VanDerPol ME, CVODE rtol 1e-6, 20 s at 0.01 s",
+                cosim_me(&vdp, "20", "0.01"),
+            ),
+            Case::new(
+                "FMPy, VanDerPol ME, CVode rtol 1e-6",
+                fmpy_me(&vdp, "20", "0.01"),
+            ),
+            Case::new(
+                "cosim, closed loop, plant as ME (CVODE rtol 1e-10)",
+                os(&[&cosim, &"run", &me_scenario, &"--no-mcap"]),
+            ),
+            Case::new(
+                "cosim, closed loop, plant as Co-Simulation",
+                os(&[&cosim, &"run", &default, &"--no-mcap"]),
+            ),
         ];
-        for round in 1..=rounds {
-            let mut order: Vec<usize> = (0..cases.len()).collect();
-            if round % 2 == 0 {
-                order.reverse();
-            }
-            for i in order {
-                eprintln!("==> round {round}/{rounds}: {}", cases[i].label);
-                let run = measure_child(&cases[i].command, root, cases[i].label)?;
-                cases[i].runs.push(run);
-            }
-        }
+        run_rounds(&mut cases, rounds, root)?;
         let evaluations = plant_evaluations(cosim, &me_scenario, root)?;
         print_table(&cases, rounds, evaluations);
         Ok(())
@@ -199,15 +183,7 @@ fn print_table(cases: &[Case], rounds: usize, (steps, rhs): (u64, u64)) {
         "{:<58} {:>10} {:>10} {:>11}  verdict",
         "", "medians", "minima", "target"
     );
-    for case in cases {
-        let t = case.timing();
-        println!(
-            "{:<58} {:>10} {:>10}",
-            case.label,
-            format_duration(t.median_s),
-            format_duration(t.min_s)
-        );
-    }
+    print_timings(cases);
     for (label, fmpy, cosim) in [
         ("FMPy / cosim, BouncingBall", ball_fmpy, ball),
         ("FMPy / cosim, VanDerPol", vdp_fmpy, vdp),

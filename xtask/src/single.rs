@@ -26,10 +26,10 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use bench_stats::{format_duration, verdict};
+use bench_stats::verdict;
 
 use super::Result;
-use super::child::{Case, measure_child, os};
+use super::child::{Case, os, print_timings, run_rounds};
 
 /// The input file's handling over the same run with constant inputs.
 const INPUT_OVER_CONSTANT: f64 = 1.3;
@@ -102,29 +102,22 @@ pub fn single_fmu_benchmark(cosim: &Path, python: &Path, root: &Path, rounds: us
             command
         };
         let mut cases = vec![
-            Case {
-                label: "cosim, input file of 1 000 000 rows",
-                command: cosim_run(&[&"--input-file", &long]),
-                runs: Vec::new(),
-            },
-            Case {
-                label: "cosim, constant inputs: a file of 2 rows",
-                command: cosim_run(&[&"--input-file", &flat]),
-                runs: Vec::new(),
-            },
-            Case {
-                label: "cosim, no input file (inputs never set)",
-                command: cosim_run(&[]),
-                runs: Vec::new(),
-            },
-            Case {
-                label: "cosim, input file of 1 000 rows",
-                command: cosim_run(&[&"--input-file", &short]),
-                runs: Vec::new(),
-            },
-            Case {
-                label: "FMPy simulate_fmu(input=...), 1 000 000 rows",
-                command: os(&[
+            Case::new(
+                "cosim, input file of 1 000 000 rows",
+                cosim_run(&[&"--input-file", &long]),
+            ),
+            Case::new(
+                "cosim, constant inputs: a file of 2 rows",
+                cosim_run(&[&"--input-file", &flat]),
+            ),
+            Case::new("cosim, no input file (inputs never set)", cosim_run(&[])),
+            Case::new(
+                "cosim, input file of 1 000 rows",
+                cosim_run(&[&"--input-file", &short]),
+            ),
+            Case::new(
+                "FMPy simulate_fmu(input=...), 1 000 000 rows",
+                os(&[
                     &python,
                     &root.join("tests").join("python").join("bench_fmpy_run.py"),
                     &feedthrough,
@@ -135,20 +128,9 @@ pub fn single_fmu_benchmark(cosim: &Path, python: &Path, root: &Path, rounds: us
                     &"--input-file",
                     &long,
                 ]),
-                runs: Vec::new(),
-            },
+            ),
         ];
-        for round in 1..=rounds {
-            let mut order: Vec<usize> = (0..cases.len()).collect();
-            if round % 2 == 0 {
-                order.reverse();
-            }
-            for i in order {
-                eprintln!("==> round {round}/{rounds}: {}", cases[i].label);
-                let run = measure_child(&cases[i].command, root, cases[i].label)?;
-                cases[i].runs.push(run);
-            }
-        }
+        run_rounds(&mut cases, rounds, root)?;
         print_table(&cases, rounds);
         Ok(())
     })();
@@ -169,15 +151,7 @@ fn print_table(cases: &[Case], rounds: usize) {
         "{:<58} {:>10} {:>10} {:>11}  verdict",
         "", "medians", "minima", "target"
     );
-    for case in cases {
-        let t = case.timing();
-        println!(
-            "{:<58} {:>10} {:>10}",
-            case.label,
-            format_duration(t.median_s),
-            format_duration(t.min_s)
-        );
-    }
+    print_timings(cases);
     let (l, c, u, f) = (
         long.timing(),
         constant.timing(),
