@@ -2,7 +2,7 @@
 //!
 //! Roles are separate, as in libcosim: the *slaves* are the FMU instances
 //! ([`Instance`]s, of either standard), the *algorithm* is [`Simulation`]
-//! (exchange order and time grid), and recording is done by [`Observer`]s passed in
+//! (exchange order and time grid), and recording is done by [`Observer`](crate::observer::Observer)s passed in
 //! from outside.
 //!
 //! At every communication point `t_k = start + k * step` (integer nanoseconds):
@@ -30,10 +30,10 @@
 //! normally at its last successful time: the other instances finish that step,
 //! the point at that time is exchanged (no input of the ending instance is set any
 //! more) and recorded, every instance is terminated
-//! ([`EndReason::EndedByFmu`]). Any other `fmi2Discard`, `fmi2Error` and `fmi2Fatal`
+//! ([`EndReason::EndedByFmu`](crate::observer::EndReason::EndedByFmu)). Any other `fmi2Discard`, `fmi2Error` and `fmi2Fatal`
 //! stop the run at `t_k` with the FMU's message, after the observers have been
 //! finished. A stop flag (Ctrl-C) and the observers' stop hook
-//! ([`Observer::stop_requested`]) are honoured before the next step.
+//! ([`Observer::stop_requested`](crate::observer::Observer::stop_requested)) are honoured before the next step.
 
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
