@@ -293,13 +293,31 @@ pub fn entries(dir: &Path, prefix: &str) -> Vec<PathBuf> {
         .collect()
 }
 
-/// Compiles the C fixture `tests/fixtures/array_gain` (an FMI 3.0 FMU with arrays)
-/// against the standard's headers and packages it into `dir` with its
-/// modelDescription.xml passed through `edit`; returns the `.fmu` path.
-pub fn array_gain_fmu(dir: &Path, edit: impl Fn(&str) -> String) -> PathBuf {
-    let fixture = workspace_root().join("cosim/tests/fixtures/array_gain");
+/// A C fixture under `tests/fixtures/`: its folder, its C source and its
+/// modelDescription.xml there, the modelIdentifier that names the binary, and the
+/// standard's platform folder for it (`linux64` or `x86_64-linux`).
+pub struct CFixture {
+    pub folder: &'static str,
+    pub source: &'static str,
+    pub model_description: &'static str,
+    pub identifier: &'static str,
+    pub platform: &'static str,
+}
+
+/// Compiles a C fixture against the standard's headers (warnings are errors) and
+/// packages it as `dir/<fmu_name>` with its modelDescription.xml passed through `edit`;
+/// returns the `.fmu` path.
+pub fn c_fixture_fmu(
+    dir: &Path,
+    fixture: &CFixture,
+    fmu_name: &str,
+    edit: impl Fn(&str) -> String,
+) -> PathBuf {
+    let folder = workspace_root()
+        .join("cosim/tests/fixtures")
+        .join(fixture.folder);
     let include = workspace_root().join("../shared/reference-fmus/include");
-    let so = dir.join("ArrayGain.so");
+    let so = dir.join(format!("{fmu_name}.so"));
     let cc = std::env::var_os("CC").unwrap_or_else(|| "cc".into());
     let out = Command::new(&cc)
         .args([
@@ -308,7 +326,8 @@ pub fn array_gain_fmu(dir: &Path, edit: impl Fn(&str) -> String) -> PathBuf {
         .arg(&include)
         .arg("-o")
         .arg(&so)
-        .arg(fixture.join("ArrayGain.c"))
+        .arg(folder.join(fixture.source))
+        .arg("-lm")
         .output()
         .unwrap_or_else(|e| panic!("cannot run the C compiler {cc:?}: {e}"));
     assert!(
@@ -316,15 +335,53 @@ pub fn array_gain_fmu(dir: &Path, edit: impl Fn(&str) -> String) -> PathBuf {
         "compiling the fixture failed:\n{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let xml = std::fs::read_to_string(fixture.join("modelDescription.xml")).unwrap();
-    let fmu = dir.join("ArrayGain.fmu");
+    let xml = std::fs::read_to_string(folder.join(fixture.model_description)).unwrap();
+    let fmu = dir.join(fmu_name);
     let mut zip = zip::ZipWriter::new(std::fs::File::create(&fmu).unwrap());
     let options = zip::write::SimpleFileOptions::default();
     zip.start_file("modelDescription.xml", options).unwrap();
     zip.write_all(edit(&xml).as_bytes()).unwrap();
-    zip.start_file("binaries/x86_64-linux/ArrayGain.so", options)
-        .unwrap();
+    zip.start_file(
+        format!("binaries/{}/{}.so", fixture.platform, fixture.identifier),
+        options,
+    )
+    .unwrap();
     std::io::copy(&mut std::fs::File::open(so).unwrap(), &mut zip).unwrap();
     zip.finish().unwrap();
     fmu
 }
+
+/// `tests/fixtures/array_gain`: an FMI 3.0 Co-Simulation FMU with arrays.
+pub const ARRAY_GAIN: CFixture = CFixture {
+    folder: "array_gain",
+    source: "ArrayGain.c",
+    model_description: "modelDescription.xml",
+    identifier: "ArrayGain",
+    platform: "x86_64-linux",
+};
+
+/// Compiles the C fixture `tests/fixtures/array_gain` (an FMI 3.0 FMU with arrays)
+/// against the standard's headers and packages it into `dir` with its
+/// modelDescription.xml passed through `edit`; returns the `.fmu` path.
+pub fn array_gain_fmu(dir: &Path, edit: impl Fn(&str) -> String) -> PathBuf {
+    c_fixture_fmu(dir, &ARRAY_GAIN, "ArrayGain.fmu", edit)
+}
+
+/// `tests/fixtures/me_faults` in FMI 2.0: a Model Exchange FMU whose `mode` parameter
+/// selects a fault from the time `t_fault` on (see its `model.h`).
+pub const ME_FAULTS_FMI2: CFixture = CFixture {
+    folder: "me_faults",
+    source: "fmi2.c",
+    model_description: "fmi2.xml",
+    identifier: "MeFaults",
+    platform: "linux64",
+};
+
+/// The same in FMI 3.0.
+pub const ME_FAULTS_FMI3: CFixture = CFixture {
+    folder: "me_faults",
+    source: "fmi3.c",
+    model_description: "fmi3.xml",
+    identifier: "MeFaults",
+    platform: "x86_64-linux",
+};

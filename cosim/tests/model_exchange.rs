@@ -1,0 +1,352 @@
+//! Model Exchange in the master, through what goes wrong: the faults of an FMU that
+//! the master integrates (a derivative or event indicator that is not a number, an
+//! event iteration that never settles, a next event time in the past, CVODE giving
+//! up), each stopping the run at its time with the outputs finished up to there; the
+//! FMU asking to end the run, which ends it normally; bad solver options, refused
+//! before anything runs; and the plant as Model Exchange under the Co-Simulation
+//! controller.
+//!
+//! The faults come from `tests/fixtures/me_faults`, a one-state C FMU (x' = -x) whose
+//! parameter `mode` selects the fault that begins at `t_fault` (0.55 s, between two
+//! points of its 0.1 s grid), one model behind both standards' functions, compiled
+//! here against the standards' headers: every fault is met through FMI 2.0 and 3.0.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Output;
+
+use common::*;
+
+/// The fixture in one standard.
+struct Fixture {
+    fmu: PathBuf,
+    /// `fmi2` or `fmi3`, for file names.
+    standard: &'static str,
+    /// The function of the event iteration, for messages.
+    update: &'static str,
+}
+
+/// The fixture in both standards, packaged into `dir`.
+fn me_faults(dir: &Path) -> [Fixture; 2] {
+    [
+        Fixture {
+            fmu: c_fixture_fmu(dir, &ME_FAULTS_FMI2, "MeFaults2.fmu", str::to_string),
+            standard: "fmi2",
+            update: "fmi2NewDiscreteStates",
+        },
+        Fixture {
+            fmu: c_fixture_fmu(dir, &ME_FAULTS_FMI3, "MeFaults3.fmu", str::to_string),
+            standard: "fmi3",
+            update: "fmi3UpdateDiscreteStates",
+        },
+    ]
+}
+
+/// What a run left: its output, the times of the CSV rows and the MCAP messages of
+/// `topic`.
+struct Run {
+    output: Output,
+    csv_times: Vec<f64>,
+    mcap_times: Vec<f64>,
+    log: Vec<serde_json::Value>,
+}
+
+/// `cosim run TARGET ARGS --csv --out` into `dir`, the files named after `name`; the
+/// CSV and MCAP must exist, whether or not the run failed.
+fn run(dir: &Path, name: &str, target: &Path, topic: &str, args: &[&str]) -> Run {
+    let (csv, mcap) = (
+        dir.join(format!("{name}.csv")),
+        dir.join(format!("{name}.mcap")),
+    );
+    let mut all = vec!["run", arg(target), "--csv", arg(&csv), "--out", arg(&mcap)];
+    all.extend(args);
+    let output = cosim_without_fmus(&all);
+    let text = std::fs::read_to_string(&csv)
+        .unwrap_or_else(|e| panic!("{name}: no CSV ({e}): {}", stderr(&output)));
+    let csv_times = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    let contents = read_mcap(&mcap);
+    let mcap_times = contents.topics[topic]
+        .iter()
+        .map(|m| m.log_time as f64 * 1e-9)
+        .collect();
+    let log = contents
+        .topics
+        .get("/log")
+        .map(|l| l.iter().map(|m| m.json.clone()).collect())
+        .unwrap_or_default();
+    Run {
+        output,
+        csv_times,
+        mcap_times,
+        log,
+    }
+}
+
+/// The grid times 0, 0.1, ... up to `last`, and `extra` after them.
+fn times(last: f64, extra: &[f64]) -> Vec<f64> {
+    let n = (last * 10.0).round() as usize;
+    (0..=n)
+        .map(|k| k as f64 / 10.0)
+        .chain(extra.to_vec())
+        .collect()
+}
+
+fn assert_times(what: &str, actual: &[f64], expected: &[f64]) {
+    assert_eq!(actual.len(), expected.len(), "{what}: {actual:?}");
+    for (a, e) in actual.iter().zip(expected) {
+        assert!((a - e).abs() < 1e-9, "{what}: {actual:?} vs {expected:?}");
+    }
+}
+
+/// A run that failed: exit code 1, one line `error: INSTANCE: CAUSE... at t = T s`, the
+/// same as the failure noted in the log and the summary. Returns the line and `T`.
+fn failure(run: &Run, instance: &str, cause: &str) -> (String, f64) {
+    let err = one_line_error(&run.output);
+    let line = err.trim_end().strip_prefix("error: ").unwrap().to_string();
+    assert!(line.starts_with(&format!("{instance}: {cause}")), "{line}");
+    let (_, at) = line.rsplit_once(" at t = ").expect("the time");
+    let t: f64 = at.strip_suffix(" s").unwrap().parse().unwrap();
+    assert!(
+        stdout(&run.output).contains(&format!("ended:         error: {line}")),
+        "{}",
+        stdout(&run.output)
+    );
+    assert!(
+        run.log.iter().any(|m| m["name"] == "cosim"
+            && m["message"].as_str() == Some(&format!("run stopped: {line}"))),
+        "{:?}",
+        run.log
+    );
+    (line, t)
+}
+
+/// The outputs of a failed run hold the points before the failure and no other.
+fn finished_up_to(run: &Run, expected: &[f64]) {
+    assert_times("CSV", &run.csv_times, expected);
+    assert_times("MCAP", &run.mcap_times, expected);
+}
+
+#[test]
+fn a_nan_derivative_stops_the_run_where_it_turns_nan() {
+    let dir = tempfile::tempdir().unwrap();
+    for f in me_faults(dir.path()) {
+        // CVODE meets it inside the step from 0.5 s, at its first evaluation from
+        // 0.55 s on: the points up to 0.5 s are written.
+        let name = format!("{}-cvode", f.standard);
+        let r = run(dir.path(), &name, &f.fmu, "/MeFaults", &["--set", "mode=1"]);
+        let (_, t) = failure(&r, "MeFaults", "the derivative of `x` is NaN");
+        assert!((0.55..0.6).contains(&t), "{name}: {t}");
+        finished_up_to(&r, &times(0.5, &[]));
+        // Euler evaluates at the start of its steps: at 0.6 s, recorded before the
+        // step.
+        let name = format!("{}-euler", f.standard);
+        let args = ["--set", "mode=1", "--solver", "euler"];
+        let r = run(dir.path(), &name, &f.fmu, "/MeFaults", &args);
+        let (_, t) = failure(&r, "MeFaults", "the derivative of `x` is NaN");
+        assert_eq!(t, 0.6, "{name}");
+        finished_up_to(&r, &times(0.6, &[]));
+    }
+}
+
+#[test]
+fn a_nan_or_infinite_event_indicator_stops_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    for f in me_faults(dir.path()) {
+        for (mode, value) in [("mode=2", "NaN"), ("mode=3", "inf")] {
+            let name = format!("{}-{mode}", f.standard);
+            let r = run(dir.path(), &name, &f.fmu, "/MeFaults", &["--set", mode]);
+            let (_, t) = failure(&r, "MeFaults", &format!("event indicator 0 is {value}"));
+            assert!((0.55..0.6).contains(&t), "{name}: {t}");
+            finished_up_to(&r, &times(0.5, &[]));
+        }
+        // Euler looks at the indicators at the end of its step, before that point is
+        // recorded.
+        let name = format!("{}-euler", f.standard);
+        let args = ["--set", "mode=2", "--solver", "euler"];
+        let r = run(dir.path(), &name, &f.fmu, "/MeFaults", &args);
+        let (_, t) = failure(&r, "MeFaults", "event indicator 0 is NaN");
+        assert_eq!(t, 0.6, "{name}");
+        finished_up_to(&r, &times(0.5, &[]));
+    }
+}
+
+#[test]
+fn an_event_iteration_that_never_settles_stops_after_1000_updates() {
+    let dir = tempfile::tempdir().unwrap();
+    for f in me_faults(dir.path()) {
+        for solver in ["cvode", "euler"] {
+            let name = format!("{}-{solver}", f.standard);
+            let args = ["--set", "mode=4", "--solver", solver];
+            let r = run(dir.path(), &name, &f.fmu, "/MeFaults", &args);
+            let cause = format!(
+                "the event iteration did not settle after 1000 {} calls",
+                f.update
+            );
+            let (line, t) = failure(&r, "MeFaults", &cause);
+            assert_eq!(t, 0.55, "{line}");
+            // On its own the FMU's step ends at the time event, whose point before
+            // the event is recorded; the iteration fails after it.
+            finished_up_to(&r, &times(0.5, &[0.55]));
+        }
+    }
+}
+
+#[test]
+fn a_next_event_time_in_the_past_is_refused_at_that_event() {
+    let dir = tempfile::tempdir().unwrap();
+    for f in me_faults(dir.path()) {
+        // The event at 0.75 s names 0.5 s as the next.
+        let args = ["--set", "mode=5", "--set", "t_fault=0.75"];
+        let r = run(dir.path(), f.standard, &f.fmu, "/MeFaults", &args);
+        let (line, t) = failure(&r, "MeFaults", "its next event time 0.5 s is in the past");
+        assert_eq!(t, 0.75, "{line}");
+        finished_up_to(&r, &times(0.7, &[0.75]));
+    }
+}
+
+#[test]
+fn cvode_giving_up_stops_the_run_with_its_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    for f in me_faults(dir.path()) {
+        // From 0.55 s on x' = 1e6 cos(1e6 t): more than CVODE's 500 steps per call.
+        let name = format!("{}-cvode", f.standard);
+        let r = run(dir.path(), &name, &f.fmu, "/MeFaults", &["--set", "mode=6"]);
+        let (line, t) = failure(&r, "MeFaults", "CVODE failed: CV_TOO_MUCH_WORK");
+        assert!(line.contains("mxstep"), "CVODE's own message: {line}");
+        assert!((0.55..0.6).contains(&t), "{name}: {t}");
+        finished_up_to(&r, &times(0.5, &[]));
+        // Euler takes its fixed steps through the same equations to the stop time.
+        let name = format!("{}-euler", f.standard);
+        let args = ["--set", "mode=6", "--solver", "euler"];
+        let r = run(dir.path(), &name, &f.fmu, "/MeFaults", &args);
+        assert!(r.output.status.success(), "{}", stderr(&r.output));
+        assert_times(&name, &r.csv_times, &times(1.0, &[]));
+    }
+}
+
+#[test]
+fn terminate_simulation_ends_the_run_normally() {
+    let dir = tempfile::tempdir().unwrap();
+    for f in me_faults(dir.path()) {
+        for (mode, how, at, expected) in [
+            // Asked after the step that reached 0.6 s: that point is the last.
+            (
+                "mode=7",
+                "terminateSimulation in CompletedIntegratorStep",
+                "0.6",
+                times(0.6, &[]),
+            ),
+            // Asked by the event iteration of the time event at 0.55 s, after the
+            // point before the event was recorded.
+            (
+                "mode=8",
+                "terminateSimulation in the event iteration",
+                "0.55",
+                times(0.5, &[0.55, 0.55]),
+            ),
+        ] {
+            for solver in ["cvode", "euler"] {
+                let name = format!("{}-{mode}-{solver}", f.standard);
+                let args = ["--set", mode, "--solver", solver];
+                let r = run(dir.path(), &name, &f.fmu, "/MeFaults", &args);
+                let text = ok(&r.output);
+                let ended =
+                    format!("ended:         `MeFaults` ended the run at t = {at} s ({how})");
+                assert!(text.contains(&ended), "{name}: {text}");
+                assert!(
+                    text.contains(&format!("({} points)", expected.len())),
+                    "{name}: {text}"
+                );
+                assert!(stderr(&r.output).is_empty(), "{}", stderr(&r.output));
+                assert_times(&name, &r.csv_times, &expected);
+                assert_times(&name, &r.mcap_times, &expected);
+                assert!(
+                    r.log.iter().any(|m| m["name"] == "cosim"
+                        && m["message"]
+                            .as_str()
+                            .unwrap()
+                            .starts_with("run ended: `MeFaults` ended the run")),
+                    "{name}: {:?}",
+                    r.log
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn in_a_scenario_the_same_faults_stop_the_run_inside_the_step() {
+    // In a scenario an event is handled inside the step that meets it: no point is
+    // recorded at 0.55 s unless the run ends there.
+    let dir = tempfile::tempdir().unwrap();
+    for f in me_faults(dir.path()) {
+        let scenario = |start: &str, solver: &str| {
+            let path = dir.path().join("s.toml");
+            std::fs::write(
+                &path,
+                format!(
+                    "step = 0.1\nstop_time = 1.0\n[fmus.m]\npath = {:?}\n\
+                     interface = \"model-exchange\"\nsolver = \"{solver}\"\n\
+                     start = {{ {start} }}\n",
+                    arg(&f.fmu)
+                ),
+            )
+            .unwrap();
+            path
+        };
+        for solver in ["cvode", "euler"] {
+            let endless = format!(
+                "the event iteration did not settle after 1000 {} calls",
+                f.update
+            );
+            for (k, (start, cause, at, last)) in [
+                ("mode = 4", endless.as_str(), Some(0.55), 0.5),
+                (
+                    "mode = 5, t_fault = 0.75",
+                    "its next event time 0.5 s is in the past",
+                    Some(0.75),
+                    0.7,
+                ),
+                (
+                    "mode = 1",
+                    "the derivative of `x` is NaN",
+                    None,
+                    if solver == "euler" { 0.6 } else { 0.5 },
+                ),
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                let name = format!("{}-fault{k}-{solver}", f.standard);
+                let r = run(dir.path(), &name, &scenario(start, solver), "/m", &[]);
+                let (line, t) = failure(&r, "m", cause);
+                match at {
+                    Some(at) => assert_eq!(t, at, "{name}: {line}"),
+                    None if solver == "euler" => assert_eq!(t, 0.6, "{name}: {line}"),
+                    None => assert!((0.55..0.6).contains(&t), "{name}: {line}"),
+                }
+                finished_up_to(&r, &times(last, &[]));
+            }
+            for (mode, how, at, expected) in [
+                (7, "CompletedIntegratorStep", "0.6", times(0.6, &[])),
+                (8, "the event iteration", "0.55", times(0.5, &[0.55])),
+            ] {
+                let name = format!("{}-s{mode}-{solver}", f.standard);
+                let path = scenario(&format!("mode = {mode}"), solver);
+                let r = run(dir.path(), &name, &path, "/m", &[]);
+                let text = ok(&r.output);
+                let ended = format!(
+                    "ended:         `m` ended the run at t = {at} s (terminateSimulation in {how})"
+                );
+                assert!(text.contains(&ended), "{name}: {text}");
+                assert_times(&name, &r.csv_times, &expected);
+                assert_times(&name, &r.mcap_times, &expected);
+            }
+        }
+    }
+}
