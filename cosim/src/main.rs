@@ -274,10 +274,10 @@ fn run_target(args: &RunArgs) -> Result<RunTarget> {
         (None, None) => an_choi::scenario::builtin(),
     };
     if !fmu {
-        if let Some(option) = solver_arg_given(args) {
+        if let Some((option, value)) = solver_arg_given(args) {
             return Err(Error::Argument {
                 option,
-                value: "(given)".to_string(),
+                value: value.to_string(),
                 message: "sets how one FMU run on its own is run (`cosim run MODEL.fmu`); in a \
                           scenario, set interface, solver, solver_step, rtol, atol and max_step \
                           in the instance's [fmus.<name>] table"
@@ -323,18 +323,18 @@ fn run_target(args: &RunArgs) -> Result<RunTarget> {
     Ok(RunTarget { scenario, inputs })
 }
 
-/// The first Model Exchange option given, if any.
-fn solver_arg_given(args: &RunArgs) -> Option<&'static str> {
+/// The first Model Exchange option given, if any, and its value.
+fn solver_arg_given(args: &RunArgs) -> Option<(&'static str, &str)> {
     [
-        ("--interface", args.interface.is_some()),
-        ("--solver", args.solver.is_some()),
-        ("--solver-step", args.solver_step.is_some()),
-        ("--rtol", args.rtol.is_some()),
-        ("--atol", args.atol.is_some()),
-        ("--max-step", args.max_step.is_some()),
+        ("--interface", &args.interface),
+        ("--solver", &args.solver),
+        ("--solver-step", &args.solver_step),
+        ("--rtol", &args.rtol),
+        ("--atol", &args.atol),
+        ("--max-step", &args.max_step),
     ]
     .into_iter()
-    .find_map(|(option, given)| given.then_some(option))
+    .find_map(|(option, value)| Some((option, value.as_deref()?)))
 }
 
 /// The Model Exchange options of `cosim run MODEL.fmu` into the FMU's entry; the

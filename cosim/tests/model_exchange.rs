@@ -350,3 +350,263 @@ fn in_a_scenario_the_same_faults_stop_the_run_inside_the_step() {
         }
     }
 }
+
+/// The refusal of `cosim run ARGS --out DIR/never.mcap --csv DIR/never.csv`: one line,
+/// exit code `code`, and nothing written.
+fn refused(dir: &Path, args: &[&str], code: i32) -> String {
+    let (mcap, csv) = (dir.join("never.mcap"), dir.join("never.csv"));
+    let mut all = args.to_vec();
+    all.extend(["--out", arg(&mcap), "--csv", arg(&csv)]);
+    let o = cosim_without_fmus(&all);
+    assert_eq!(o.status.code(), Some(code), "{args:?}: {}", stderr(&o));
+    let err = stderr(&o);
+    assert_eq!(err.lines().count(), 1, "{args:?}: one line: {err}");
+    assert!(err.starts_with("error: "), "{err}");
+    assert!(
+        stdout(&o).is_empty(),
+        "{args:?}: nothing ran: {}",
+        stdout(&o)
+    );
+    assert!(!mcap.exists() && !csv.exists(), "{args:?}: nothing written");
+    err
+}
+
+#[test]
+fn bad_solver_options_on_the_command_line_are_refused_before_anything_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let [f, _] = me_faults(dir.path());
+    let fmu = arg(&f.fmu);
+    let positive = "must be a finite number greater than zero, not";
+    for (option, value, expected) in [
+        ("--rtol", "-1", format!("fmus.MeFaults.rtol: {positive} -1")),
+        ("--rtol", "0", format!("fmus.MeFaults.rtol: {positive} 0")),
+        (
+            "--atol",
+            "-1e-9",
+            format!("fmus.MeFaults.atol: {positive} -0.000000001"),
+        ),
+        (
+            "--solver-step",
+            "0",
+            format!("fmus.MeFaults.solver_step: {positive} 0"),
+        ),
+        (
+            "--solver-step",
+            "-0.01",
+            format!("fmus.MeFaults.solver_step: {positive} -0.01"),
+        ),
+        (
+            "--max-step",
+            "inf",
+            format!("fmus.MeFaults.max_step: {positive} inf"),
+        ),
+        (
+            "--max-step",
+            "NaN",
+            format!("fmus.MeFaults.max_step: {positive} NaN"),
+        ),
+        (
+            "--rtol",
+            "tight",
+            "--rtol `tight`: not a number".to_string(),
+        ),
+    ] {
+        let err = refused(dir.path(), &["run", fmu, option, value], 1);
+        assert!(err.contains(&expected), "{option} {value}: {err}");
+    }
+    // Names outside the lists are usage errors (exit code 2) that list the names.
+    let err = refused(dir.path(), &["run", fmu, "--solver", "rk4"], 2);
+    assert!(
+        err.contains("invalid value 'rk4' for '--solver <NAME>'")
+            && err.contains("[possible values: euler, cvode]"),
+        "{err}"
+    );
+    let err = refused(dir.path(), &["run", fmu, "--interface", "me"], 2);
+    assert!(
+        err.contains("[possible values: co-simulation, model-exchange]"),
+        "{err}"
+    );
+}
+
+#[test]
+fn an_interface_the_fmu_lacks_or_solver_options_for_co_simulation_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let [f, _] = me_faults(dir.path());
+    // The controller is Co-Simulation only.
+    let controller = controller();
+    let err = refused(
+        dir.path(),
+        &["run", arg(&controller), "--interface", "model-exchange"],
+        1,
+    );
+    assert!(
+        err.contains(
+            "fmus.NonlinearController.interface: NonlinearController does not support Model \
+             Exchange (no <ModelExchange> element)"
+        ),
+        "{err}"
+    );
+    // And the fixture Model Exchange only.
+    let err = refused(
+        dir.path(),
+        &["run", arg(&f.fmu), "--interface", "co-simulation"],
+        1,
+    );
+    assert!(
+        err.contains("MeFaults does not support Co-Simulation (no <CoSimulation> element)"),
+        "{err}"
+    );
+    // A solver option for an FMU that runs as Co-Simulation: the plant has both
+    // interfaces and runs as Co-Simulation unless told otherwise.
+    for (option, value, key) in [
+        ("--rtol", "1e-6", "rtol"),
+        ("--solver", "euler", "solver"),
+        ("--max-step", "0.01", "max_step"),
+    ] {
+        let err = refused(dir.path(), &["run", arg(&plant()), option, value], 1);
+        assert!(
+            err.contains(&format!(
+                "fmus.InvertedPendulum.{key}: `{key}` is a Model Exchange setting, and \
+                 `InvertedPendulum` runs as Co-Simulation (set interface = \
+                 \"model-exchange\" to integrate it)"
+            )),
+            "{option}: {err}"
+        );
+        let err = refused(
+            dir.path(),
+            &[
+                "run",
+                arg(&plant()),
+                "--interface",
+                "co-simulation",
+                option,
+                value,
+            ],
+            1,
+        );
+        assert!(
+            err.contains("is a Model Exchange setting"),
+            "{option}: {err}"
+        );
+    }
+}
+
+/// The default scenario's text with absolute paths and `plant` and `controller` lines
+/// added to their tables.
+fn pendulum_scenario(plant: &str, controller: &str) -> String {
+    an_choi::scenario::BUILTIN_TOML
+        .replace(
+            "path = \"target/fmu/InvertedPendulum.fmu\"",
+            &format!("path = {:?}\n{plant}", arg(&common::plant())),
+        )
+        .replace(
+            "path = \"target/fmu/NonlinearController.fmu\"",
+            &format!("path = {:?}\n{controller}", arg(&common::controller())),
+        )
+}
+
+#[test]
+fn bad_solver_keys_in_a_scenario_are_refused_before_anything_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bad.toml");
+    let me = "interface = \"model-exchange\"\n";
+    let positive = "must be a finite number greater than zero, not";
+    for (plant, controller, expected) in [
+        (
+            format!("{me}rtol = -1e-6"),
+            "",
+            format!("scenario: fmus.plant.rtol: {positive} -0.000001"),
+        ),
+        (
+            format!("{me}rtol = 0"),
+            "",
+            format!("fmus.plant.rtol: {positive} 0"),
+        ),
+        (
+            format!("{me}solver = \"euler\"\nsolver_step = 0"),
+            "",
+            format!("fmus.plant.solver_step: {positive} 0"),
+        ),
+        (
+            format!("{me}solver_step = -0.02"),
+            "",
+            format!("fmus.plant.solver_step: {positive} -0.02"),
+        ),
+        (
+            format!("{me}max_step = inf"),
+            "",
+            format!("fmus.plant.max_step: {positive} inf"),
+        ),
+        (
+            format!("{me}max_step = nan"),
+            "",
+            format!("fmus.plant.max_step: {positive} NaN"),
+        ),
+        (
+            format!("{me}solver = \"rk4\""),
+            "",
+            "bad.toml: line 10, column 10: unknown variant `rk4`, expected `euler` or `cvode`"
+                .to_string(),
+        ),
+        (
+            "interface = \"model exchange\"".to_string(),
+            "",
+            "unknown variant `model exchange`, expected `co-simulation` or `model-exchange`"
+                .to_string(),
+        ),
+        // A Model Exchange key on an instance that runs as Co-Simulation.
+        (
+            "rtol = 1e-6".to_string(),
+            "",
+            "fmus.plant.rtol: `rtol` is a Model Exchange setting, and `plant` runs as \
+             Co-Simulation (set interface = \"model-exchange\" to integrate it)"
+                .to_string(),
+        ),
+        (
+            "interface = \"co-simulation\"\nsolver = \"cvode\"".to_string(),
+            "",
+            "fmus.plant.solver: `solver` is a Model Exchange setting".to_string(),
+        ),
+        (
+            String::new(),
+            me,
+            "fmus.controller.interface: NonlinearController does not support Model Exchange \
+             (no <ModelExchange> element)"
+                .to_string(),
+        ),
+    ] {
+        std::fs::write(&path, pendulum_scenario(&plant, controller)).unwrap();
+        let err = refused(dir.path(), &["run", arg(&path)], 1);
+        assert!(err.contains(&expected), "{plant} / {controller}: {err}");
+    }
+}
+
+#[test]
+fn model_exchange_options_with_a_scenario_are_refused_and_point_at_its_keys() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("s.toml");
+    std::fs::write(&path, pendulum_scenario("", "")).unwrap();
+    for (option, value) in [
+        ("--solver", "euler"),
+        ("--interface", "model-exchange"),
+        ("--rtol", "1e-6"),
+        ("--atol", "1e-9"),
+        ("--solver-step", "0.001"),
+        ("--max-step", "0.01"),
+    ] {
+        // A scenario file, and the built-in scenario.
+        for target in [vec!["run", arg(&path)], vec!["run"]] {
+            let mut args = target.clone();
+            args.extend([option, value]);
+            let err = refused(dir.path(), &args, 1);
+            assert!(
+                err.contains(&format!(
+                    "{option} `{value}`: sets how one FMU run on its own is run (`cosim run \
+                     MODEL.fmu`); in a scenario, set interface, solver, solver_step, rtol, \
+                     atol and max_step in the instance's [fmus.<name>] table"
+                )),
+                "{args:?}: {err}"
+            );
+        }
+    }
+}
