@@ -610,3 +610,122 @@ fn model_exchange_options_with_a_scenario_are_refused_and_point_at_its_keys() {
         }
     }
 }
+
+/// One column of a CSV file, as numbers.
+fn csv_column(path: &Path, name: &str) -> Vec<f64> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let j = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("no column {name}"));
+    lines
+        .map(|l| l.split(',').nth(j).unwrap().parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn the_plant_as_model_exchange_runs_under_the_co_simulation_controller() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = dir.path().join("mixed.toml");
+    let run_with = |name: &str, plant: &str| {
+        std::fs::write(&scenario, pendulum_scenario(plant, "")).unwrap();
+        let (csv, mcap) = (
+            dir.path().join(format!("{name}.csv")),
+            dir.path().join(format!("{name}.mcap")),
+        );
+        let o = cosim(&[
+            "run",
+            arg(&scenario),
+            "--csv",
+            arg(&csv),
+            "--out",
+            arg(&mcap),
+        ]);
+        (ok(&o), csv, read_mcap(&mcap))
+    };
+    // The reference: the plant steps itself.
+    let (text, reference, _) = run_with("cs", "");
+    assert!(!text.contains("runs as"), "{text}");
+    assert!(!text.contains("solver:"), "{text}");
+    let (theta, z) = (
+        csv_column(&reference, "plant.theta"),
+        csv_column(&reference, "plant.z"),
+    );
+    let me = "interface = \"model-exchange\"\n";
+    let mut euler_errors = Vec::new();
+    for (plant, note, steps, bound) in [
+        (
+            me.to_string(),
+            "CVODE, rtol 1e-5, atol rtol × nominal, max step 0.02 s",
+            500..5000,
+            1e-3,
+        ),
+        (
+            format!("{me}rtol = 1e-8\natol = 1e-10"),
+            "CVODE, rtol 1e-8, atol 1e-10, max step 0.02 s",
+            500..20000,
+            1e-5,
+        ),
+        (
+            format!("{me}solver = \"euler\""),
+            "Euler, step 0.02 s",
+            500..501,
+            0.5,
+        ),
+        (
+            format!("{me}solver = \"euler\"\nsolver_step = 0.001"),
+            "Euler, step 0.001 s",
+            10000..10001,
+            0.05,
+        ),
+    ] {
+        let (text, csv, mcap) = run_with("me", &plant);
+        assert!(
+            text.contains("points:        501 (t = 0 s to 10 s)"),
+            "{text}"
+        );
+        assert!(
+            text.contains("ended:         reached the stop time"),
+            "{text}"
+        );
+        assert!(
+            text.contains(&format!(
+                "note:          `plant` runs as Model Exchange ({note})"
+            )),
+            "{plant}: {text}"
+        );
+        // The controller runs as Co-Simulation, the only interface it has.
+        assert!(!text.contains("`controller` runs as"), "{text}");
+        let solver = text
+            .lines()
+            .find_map(|l| l.strip_prefix("solver:        `plant`: "))
+            .unwrap_or_else(|| panic!("{text}"));
+        let n: u64 = solver.split(' ').next().unwrap().parse().unwrap();
+        assert!(steps.contains(&n), "{plant}: {solver}");
+        // Every point is recorded, for both instances.
+        for topic in ["/plant", "/controller"] {
+            let times: Vec<u64> = mcap.topics[topic].iter().map(|m| m.log_time).collect();
+            let grid: Vec<u64> = (0..=500).map(|k| k * 20_000_000).collect();
+            assert_eq!(times, grid, "{plant}: {topic}");
+        }
+        // And follows the plant's own integration within what the solver promises.
+        let error = |column: &[f64], name: &str| {
+            let mine = csv_column(&csv, name);
+            assert_eq!(mine.len(), 501);
+            mine.iter()
+                .zip(column)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max)
+        };
+        let (e_theta, e_z) = (error(&theta, "plant.theta"), error(&z, "plant.z"));
+        assert!(e_theta < bound && e_z < bound, "{plant}: {e_theta}, {e_z}");
+        if plant.contains("euler") {
+            euler_errors.push(e_theta);
+        }
+    }
+    // Euler converges: a step 20 times smaller is well over 5 times closer.
+    assert!(euler_errors[1] * 5.0 < euler_errors[0], "{euler_errors:?}");
+}
