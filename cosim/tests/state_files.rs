@@ -423,3 +423,139 @@ fn fmus_without_state_support_are_refused() {
         "{err}"
     );
 }
+
+/// The built-in scenario with `lines` added to the plant's table.
+fn with_plant(lines: &str) -> Scenario {
+    let path = "path = \"target/fmu/InvertedPendulum.fmu\"";
+    let text = an_choi::scenario::BUILTIN_TOML.replace(path, &format!("{path}\n{lines}"));
+    assert_ne!(text, an_choi::scenario::BUILTIN_TOML);
+    scenario(&text)
+}
+
+#[test]
+fn resuming_a_scenario_with_a_model_exchange_plant_is_bit_identical() {
+    // In a scenario a Model Exchange instance's solver starts afresh at every point, so
+    // the resumed run repeats the uninterrupted one exactly.
+    let cvode = with_plant("interface = \"model-exchange\"");
+    for k in [0, 1, 250, 500] {
+        check_resume_is_bit_identical(&cvode, k);
+    }
+    let euler =
+        with_plant("interface = \"model-exchange\"\nsolver = \"euler\"\nsolver_step = 0.005");
+    check_resume_is_bit_identical(&euler, 123);
+}
+
+/// The rows of a CSV file, as numbers.
+fn csv_rows(path: &Path) -> Vec<Vec<f64>> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|c| c.parse().unwrap()).collect())
+        .collect()
+}
+
+fn bouncing_ball() -> std::path::PathBuf {
+    let path = workspace_root().join("../shared/reference-fmus/fmi2/BouncingBall.fmu");
+    assert!(path.is_file(), "{} is missing", path.display());
+    path
+}
+
+#[test]
+fn resuming_one_model_exchange_fmu_agrees_within_the_solver_tolerance() {
+    // On its own an FMU's solver runs on through the points; resumed, CVODE starts
+    // afresh at the saved point (first order, a small step), so the two runs agree
+    // within its tolerance (rtol 1e-5 of values around 1) and not bit for bit. The
+    // ball bounces in both at the same points, each recorded before and after.
+    let dir = tempfile::tempdir().unwrap();
+    let (full, state, resumed) = (
+        dir.path().join("full.csv"),
+        dir.path().join("at-1.json"),
+        dir.path().join("resumed.csv"),
+    );
+    let ball = bouncing_ball();
+    let text = ok(&cosim_without_fmus(&[
+        "run",
+        arg(&ball),
+        "--interface",
+        "model-exchange",
+        "--csv",
+        arg(&full),
+        "--no-mcap",
+        "--save-state",
+        arg(&state),
+        "--at",
+        "1",
+    ]));
+    assert!(
+        text.contains("saved the state at t = 1 s (point 100)"),
+        "{text}"
+    );
+    let text = ok(&cosim_without_fmus(&[
+        "run",
+        "--resume",
+        arg(&state),
+        "--csv",
+        arg(&resumed),
+        "--no-mcap",
+    ]));
+    assert!(
+        text.contains("`BouncingBall` runs as Model Exchange (CVODE"),
+        "the saved scenario keeps the interface: {text}"
+    );
+    let full = csv_rows(&full);
+    let resumed = csv_rows(&resumed);
+    let from = full.iter().position(|r| r[0] >= 1.0).unwrap();
+    let full = &full[from..];
+    assert_eq!(full.len(), resumed.len(), "the same bounces");
+    assert!(full.len() > 201, "bounces recorded: {}", full.len());
+    for (a, b) in full.iter().zip(&resumed) {
+        // time, h, v: an event time moves with the solution, and v jumps there.
+        for (j, bound) in [(0, 1e-4), (1, 1e-4), (2, 1e-3)] {
+            assert!((a[j] - b[j]).abs() < bound, "column {j}: {a:?} vs {b:?}");
+        }
+    }
+}
+
+#[test]
+fn a_model_exchange_fmu_without_state_support_is_refused() {
+    // BouncingBall declares state support for both interfaces: a copy without it for
+    // Model Exchange is refused there, and still saves as Co-Simulation.
+    let dir = tempfile::tempdir().unwrap();
+    let copy = dir.path().join("BouncingBall.fmu");
+    with_model_description(&bouncing_ball(), &copy, |xml| {
+        let start = xml.find("<ModelExchange").unwrap();
+        let end = start + xml[start..].find('>').unwrap();
+        let element = xml[start..end].replace("canGetAndSetFMUstate=\"true\"", "");
+        format!("{}{element}{}", &xml[..start], &xml[end..])
+    });
+    let state = dir.path().join("s.json");
+    let args = |interface: &'static str| {
+        vec![
+            "run".to_string(),
+            arg(&copy).to_string(),
+            "--interface".to_string(),
+            interface.to_string(),
+            "--no-mcap".to_string(),
+            "--save-state".to_string(),
+            arg(&state).to_string(),
+            "--at".to_string(),
+            "1".to_string(),
+        ]
+    };
+    let run = |interface| {
+        let args = args(interface);
+        cosim_without_fmus(&args.iter().map(String::as_str).collect::<Vec<_>>())
+    };
+    let err = one_line_error(&run("model-exchange"));
+    assert!(
+        err.contains(
+            "instance `BouncingBall` (BouncingBall) does not declare canGetAndSetFMUstate, \
+             which saving the state needs"
+        ),
+        "{err}"
+    );
+    assert!(!state.exists());
+    let text = ok(&run("co-simulation"));
+    assert!(text.contains("saved the state at t = 1 s"), "{text}");
+}
