@@ -17,6 +17,7 @@ use std::io::{Read, Write};
 
 use harness::import::{Value, hex};
 use harness::observer::EndReason;
+use harness::scenario::SolverKind;
 use harness::{Fmu, MemoryRecorder, Scenario, Simulation};
 
 /// Time tolerance, seconds (see the module documentation).
@@ -462,7 +463,7 @@ fn with_model_description(src: &Path, dst: &Path, edit: impl Fn(&str) -> String)
 }
 
 #[test]
-fn fmi3_fmus_without_co_simulation_or_with_clocks_are_refused_with_the_reason() {
+fn fmi3_fmus_without_co_simulation_run_as_model_exchange_and_others_are_refused() {
     let dir = tempfile::tempdir().unwrap();
     let me_only = dir.path().join("me_only.fmu");
     with_model_description(&fmu3("Dahlquist"), &me_only, |xml| {
@@ -472,11 +473,39 @@ fn fmi3_fmus_without_co_simulation_or_with_clocks_are_refused_with_the_reason() 
         assert!(stripped.contains("<ModelExchange"));
         stripped
     });
-    let e = Fmu::open(&me_only).unwrap_err().to_string();
-    assert!(
-        e.contains("not a Co-Simulation FMU (it supports Model Exchange only)"),
-        "{e}"
-    );
+    // It loads, and runs as Model Exchange without being told: with Euler at the
+    // communication step, the Reference FMUs' own Co-Simulation algorithm, it repeats
+    // the reference result to the last bits (x + h (-k x) is rounded differently from
+    // the FMU's own step); with CVODE it follows x = e^-t within the tolerance.
+    let fmu = Fmu::open(&me_only).unwrap();
+    assert!(fmu.model_description().co_simulation.is_none());
+    let reference = reference_csv("Dahlquist_out.csv");
+    for solver in [SolverKind::Euler, SolverKind::Cvode] {
+        let mut scenario = alone_at(me_only.clone(), 0.1);
+        scenario.fmus.get_mut("m").unwrap().solver = Some(solver);
+        let (recorder, reason) = run(&scenario);
+        assert_eq!(reason, EndReason::Completed, "{solver:?}");
+        assert_eq!(recorder.times_ns.len(), reference.rows.len(), "{solver:?}");
+        let x = recorder.column("m.x").unwrap();
+        for (k, row) in reference.rows.iter().enumerate() {
+            let Value::Real(x) = *x[k] else {
+                panic!("{:?}", x[k])
+            };
+            let t: f64 = row[0].parse().unwrap();
+            let expected = match solver {
+                SolverKind::Euler => row[1].parse::<f64>().unwrap(),
+                SolverKind::Cvode => (-t).exp(),
+            };
+            let bound = match solver {
+                SolverKind::Euler => 1e-12 * expected,
+                SolverKind::Cvode => 1e-4,
+            };
+            assert!(
+                (x - expected).abs() <= bound,
+                "{solver:?} at t = {t}: {x} vs {expected}"
+            );
+        }
+    }
 
     let neither = dir.path().join("se_only.fmu");
     with_model_description(&fmu3("Dahlquist"), &neither, |xml| {
@@ -490,7 +519,9 @@ fn fmi3_fmus_without_co_simulation_or_with_clocks_are_refused_with_the_reason() 
     });
     let e = Fmu::open(&neither).unwrap_err().to_string();
     assert!(
-        e.contains("not a Co-Simulation FMU (it supports Scheduled Execution only)"),
+        e.contains(
+            "not a Co-Simulation or Model Exchange FMU (it supports Scheduled Execution only)"
+        ),
         "{e}"
     );
 
