@@ -282,24 +282,84 @@ fn missing_linux64_binary() {
 }
 
 #[test]
-fn model_exchange_only() {
+fn model_exchange_only_loads_and_runs_as_model_exchange() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("me.fmu");
     with_model_description(&plant(), &path, |xml| {
         let start = xml.find("<CoSimulation").unwrap();
         let end = start + xml[start..].find("/>").unwrap() + 2;
-        format!(
-            "{}<ModelExchange modelIdentifier=\"InvertedPendulum\"/>{}",
-            &xml[..start],
-            &xml[end..]
-        )
+        let stripped = format!("{}{}", &xml[..start], &xml[end..]);
+        assert!(stripped.contains("<ModelExchange"));
+        stripped
     });
-    let e = open_error(&path);
-    assert!(matches!(e, Error::Unsupported { .. }), "{e}");
-    assert!(e.to_string().contains("Model Exchange only"), "{e}");
+    let fmu = Fmu::open(&path).unwrap();
+    assert!(fmu.model_description().co_simulation.is_none());
+    let e = fmu
+        .instantiate("plant", harness::import::Interface::CoSimulation, false)
+        .expect_err("no Co-Simulation");
+    assert!(
+        e.to_string()
+            .contains("the FMU does not declare Co-Simulation (no <CoSimulation> element)"),
+        "{e}"
+    );
+    // In the default scenario it runs as Model Exchange without being told, every
+    // point of it.
+    let mut s = default_scenario();
+    s.fmus.get_mut("plant").unwrap().path = path.clone();
+    let mut memory = harness::MemoryRecorder::new();
+    let mut simulation = Simulation::new(&s).unwrap();
+    let end = simulation.run(&mut [&mut memory]).unwrap();
+    assert_eq!(end.reason, harness::observer::EndReason::Completed);
+    assert_eq!(memory.times_ns.len(), 501);
+    let stats = simulation.solver_stats();
+    assert_eq!(stats.len(), 1);
+    assert!(
+        stats[0].0 == "plant" && stats[0].1.steps >= 500,
+        "{stats:?}"
+    );
     // `cosim info` still describes it.
     let unpacked = unpack(&path, &OpenOptions::default()).unwrap();
     assert!(fmi_import::info::info_text(&unpacked).contains("Model Exchange"));
+}
+
+#[test]
+fn model_exchange_of_another_binary_is_refused_before_anything_runs() {
+    // Loaded with its Co-Simulation binary, the FMU cannot make a Model Exchange
+    // instance of another one: the scenario check says so, and the run writes nothing.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("two.fmu");
+    with_model_description(&plant(), &path, |xml| {
+        xml.replace(
+            "<ModelExchange modelIdentifier=\"InvertedPendulum\"",
+            "<ModelExchange modelIdentifier=\"InvertedPendulumME\"",
+        )
+    });
+    let out = dir.path().join("never.mcap");
+    let o = cosim_without_fmus(&[
+        "run",
+        arg(&path),
+        "--interface",
+        "model-exchange",
+        "--out",
+        arg(&out),
+    ]);
+    let err = one_line_error(&o);
+    assert!(
+        err.contains(
+            "fmus.InvertedPendulum.interface: the Model Exchange binary `InvertedPendulumME` of \
+             InvertedPendulum differs from its Co-Simulation one `InvertedPendulum`; only FMUs \
+             with one binary for both run as Model Exchange"
+        ),
+        "{err}"
+    );
+    assert!(!out.exists(), "nothing is written");
+    // As Co-Simulation, its default, it runs.
+    ok(&cosim_without_fmus(&[
+        "run",
+        arg(&path),
+        "--out",
+        arg(&out),
+    ]));
 }
 
 #[test]

@@ -1444,6 +1444,21 @@ fn interface_of(
             ),
         ));
     }
+    // The FMU is loaded with its Co-Simulation binary when it has one (as fmi-import
+    // does): a Model Exchange instance of another binary could not be created.
+    if interface == Interface::ModelExchange
+        && let (Some(cs), Some(me)) = (&model.co_simulation, &model.model_exchange)
+        && cs.model_identifier != me.model_identifier
+    {
+        return Err(Error::scenario(
+            format!("{item}.interface"),
+            format!(
+                "the Model Exchange binary `{}` of {} differs from its Co-Simulation one \
+                 `{}`; only FMUs with one binary for both run as Model Exchange",
+                me.model_identifier, model.model_name, cs.model_identifier
+            ),
+        ));
+    }
     if interface == Interface::CoSimulation {
         if let Some(key) = entry.solver_keys().first() {
             return Err(Error::scenario(
