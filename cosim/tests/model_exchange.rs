@@ -494,13 +494,13 @@ fn an_interface_the_fmu_lacks_or_solver_options_for_co_simulation_are_refused() 
 /// The default scenario's text with absolute paths and `plant` and `controller` lines
 /// added to their tables.
 fn pendulum_scenario(plant: &str, controller: &str) -> String {
-    an_choi::scenario::BUILTIN_TOML
+    an_choi::scenario::DEFAULT_TOML
         .replace(
-            "path = \"target/fmu/InvertedPendulum.fmu\"",
+            "path = \"../target/fmu/InvertedPendulum.fmu\"",
             &format!("path = {:?}\n{plant}", arg(&common::plant())),
         )
         .replace(
-            "path = \"target/fmu/NonlinearController.fmu\"",
+            "path = \"../target/fmu/NonlinearController.fmu\"",
             &format!("path = {:?}\n{controller}", arg(&common::controller())),
         )
 }
@@ -545,7 +545,9 @@ fn bad_solver_keys_in_a_scenario_are_refused_before_anything_runs() {
         (
             format!("{me}solver = \"rk4\""),
             "",
-            "bad.toml: line 10, column 10: unknown variant `rk4`, expected `euler` or `cvode`"
+            // The line is counted in the written file below.
+            "bad.toml: line {line}, column 10: unknown variant `rk4`, expected `euler` or \
+             `cvode`"
                 .to_string(),
         ),
         (
@@ -575,7 +577,13 @@ fn bad_solver_keys_in_a_scenario_are_refused_before_anything_runs() {
                 .to_string(),
         ),
     ] {
-        std::fs::write(&path, pendulum_scenario(&plant, controller)).unwrap();
+        let text = pendulum_scenario(&plant, controller);
+        let line = text
+            .lines()
+            .position(|l| l.contains("rk4"))
+            .map_or(0, |i| i + 1);
+        let expected = expected.replace("{line}", &line.to_string());
+        std::fs::write(&path, text).unwrap();
         let err = refused(dir.path(), &["run", arg(&path)], 1);
         assert!(err.contains(&expected), "{plant} / {controller}: {err}");
     }

@@ -424,11 +424,13 @@ fn fmus_without_state_support_are_refused() {
     );
 }
 
-/// The built-in scenario with `lines` added to the plant's table.
+/// The built-in scenario (its paths relative to the workspace root, where
+/// [`scenario`] resolves them) with `lines` added to the plant's table.
 fn with_plant(lines: &str) -> Scenario {
+    let builtin = an_choi::scenario::DEFAULT_TOML.replace("\"../target/", "\"target/");
     let path = "path = \"target/fmu/InvertedPendulum.fmu\"";
-    let text = an_choi::scenario::BUILTIN_TOML.replace(path, &format!("{path}\n{lines}"));
-    assert_ne!(text, an_choi::scenario::BUILTIN_TOML);
+    let text = builtin.replace(path, &format!("{path}\n{lines}"));
+    assert_ne!(text, builtin);
     scenario(&text)
 }
 
