@@ -19,13 +19,13 @@ fn direct(c: &mut Criterion) {
 }
 
 fn through_c_abi(c: &mut Criterion) {
-    use fmu_export::ffi::{FMI2_OK, fmi2CallbackFunctions};
+    use fmu_export::ffi2::{FMI2_OK, fmi2CallbackFunctions};
     let guid =
         std::ffi::CString::new(fmu_export::model_guid::<controller_fmu::NonlinearController>())
             .expect("a GUID has no NUL");
     let callbacks = fmi2CallbackFunctions {
         // FMI 2.0 requires a logger (an instantiation without one returns NULL).
-        logger: Some(fmu_export::ffi::discarding_logger()),
+        logger: Some(fmu_export::ffi2::discarding_logger()),
         allocate_memory: None,
         free_memory: None,
         step_finished: None,

@@ -2,7 +2,9 @@
 //! GUID is the one the binary accepts.
 
 use controller_fmu::NonlinearController;
-use fmu_export::{FmuModel, check_committed_model_description, model_description_xml, model_guid};
+use fmu_export::{
+    FmuModel, check_committed_model_description, model_description_xml_fmi2, model_guid,
+};
 use std::path::Path;
 
 #[test]
@@ -15,7 +17,7 @@ fn committed_model_description_is_current() {
 
 #[test]
 fn xml_carries_the_binary_guid_and_identifier() {
-    let xml = model_description_xml::<NonlinearController>().expect("the table is valid");
+    let xml = model_description_xml_fmi2::<NonlinearController>().expect("the table is valid");
     assert!(xml.contains(&format!("guid=\"{}\"", model_guid::<NonlinearController>())));
     let identifier = NonlinearController::info().model_identifier;
     assert!(xml.contains(&format!("<CoSimulation modelIdentifier=\"{identifier}\"")));

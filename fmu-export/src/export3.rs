@@ -2,7 +2,7 @@
 
 /// Defines every function of the FMI 3.0 API (`fmi3Functions.h`, 75 of them) as an
 /// `extern "C"` symbol for the model type `$model`, forwarding to [`crate::ffi3`] and
-/// [`crate::ffi`]. Functions the model does not support log why and return
+/// [`crate::ffi2`]. Functions the model does not support log why and return
 /// `fmi3Error`. The list is checked against the shared FMI 3.0 vocabulary at compile
 /// time (`fmi3::assert_exports`), so a missing function or a wrong signature does not
 /// build.
@@ -70,7 +70,7 @@ macro_rules! export_fmi3 {
         /// Arguments as the FMI 3.0 standard defines them.
         #[unsafe(no_mangle)]
         pub unsafe extern "C" fn fmi3FreeInstance(c: $crate::fmi3::ffi::fmi3Instance) {
-            unsafe { $crate::ffi::free_instance::<$model>(c) }
+            unsafe { $crate::ffi2::free_instance::<$model>(c) }
         }
 
         /// `fmi3EvaluateDiscreteStates`.
@@ -202,7 +202,7 @@ macro_rules! export_fmi3 {
             bytes: *mut $crate::fmi3::ffi::fmi3Byte,
             size: usize,
         ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe { $crate::ffi::serialize_fmu_state::<$model>(c, state, bytes.cast(), size) }
+            unsafe { $crate::ffi2::serialize_fmu_state::<$model>(c, state, bytes.cast(), size) }
         }
 
         /// `fmi3DeserializeFMUState`.
@@ -216,7 +216,7 @@ macro_rules! export_fmi3 {
             size: usize,
             state: *mut $crate::fmi3::ffi::fmi3FMUState,
         ) -> $crate::fmi3::ffi::fmi3Status {
-            unsafe { $crate::ffi::deserialize_fmu_state::<$model>(c, bytes.cast(), size, state) }
+            unsafe { $crate::ffi2::deserialize_fmu_state::<$model>(c, bytes.cast(), size, state) }
         }
 
         /// `fmi3GetContinuousStateDerivatives`.
@@ -230,7 +230,7 @@ macro_rules! export_fmi3 {
             n: usize,
         ) -> $crate::fmi3::ffi::fmi3Status {
             unsafe {
-                $crate::ffi::get_state_vector::<$model>(
+                $crate::ffi2::get_state_vector::<$model>(
                     c,
                     $crate::Function::GetDerivatives,
                     values,
@@ -250,7 +250,7 @@ macro_rules! export_fmi3 {
             n: usize,
         ) -> $crate::fmi3::ffi::fmi3Status {
             unsafe {
-                $crate::ffi::get_state_vector::<$model>(
+                $crate::ffi2::get_state_vector::<$model>(
                     c,
                     $crate::Function::GetContinuousStates,
                     values,
@@ -270,7 +270,7 @@ macro_rules! export_fmi3 {
             n: usize,
         ) -> $crate::fmi3::ffi::fmi3Status {
             unsafe {
-                $crate::ffi::get_state_vector::<$model>(
+                $crate::ffi2::get_state_vector::<$model>(
                     c,
                     $crate::Function::GetNominalsOfContinuousStates,
                     values,
@@ -356,19 +356,19 @@ macro_rules! export_fmi3 {
             ) -> $crate::fmi3::ffi::fmi3Status => ffi3::enter_initialization_mode;
             fmi3ExitInitializationMode(
                 c: $crate::fmi3::ffi::fmi3Instance
-            ) -> $crate::fmi3::ffi::fmi3Status => ffi::exit_initialization_mode;
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi2::exit_initialization_mode;
             fmi3EnterEventMode(
                 c: $crate::fmi3::ffi::fmi3Instance
-            ) -> $crate::fmi3::ffi::fmi3Status => ffi::enter_event_mode;
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi2::enter_event_mode;
             fmi3Terminate(
                 c: $crate::fmi3::ffi::fmi3Instance
-            ) -> $crate::fmi3::ffi::fmi3Status => ffi::terminate;
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi2::terminate;
             fmi3Reset(
                 c: $crate::fmi3::ffi::fmi3Instance
-            ) -> $crate::fmi3::ffi::fmi3Status => ffi::reset;
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi2::reset;
             fmi3EnterContinuousTimeMode(
                 c: $crate::fmi3::ffi::fmi3Instance
-            ) -> $crate::fmi3::ffi::fmi3Status => ffi::enter_continuous_time_mode;
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi2::enter_continuous_time_mode;
             fmi3EnterStepMode(
                 c: $crate::fmi3::ffi::fmi3Instance
             ) -> $crate::fmi3::ffi::fmi3Status => ffi3::enter_step_mode;
@@ -410,20 +410,20 @@ macro_rules! export_fmi3 {
             fmi3GetFMUState(
                 c: $crate::fmi3::ffi::fmi3Instance,
                 state: *mut $crate::fmi3::ffi::fmi3FMUState
-            ) -> $crate::fmi3::ffi::fmi3Status => ffi::get_fmu_state;
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi2::get_fmu_state;
             fmi3SetFMUState(
                 c: $crate::fmi3::ffi::fmi3Instance,
                 state: $crate::fmi3::ffi::fmi3FMUState
-            ) -> $crate::fmi3::ffi::fmi3Status => ffi::set_fmu_state;
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi2::set_fmu_state;
             fmi3FreeFMUState(
                 c: $crate::fmi3::ffi::fmi3Instance,
                 state: *mut $crate::fmi3::ffi::fmi3FMUState
-            ) -> $crate::fmi3::ffi::fmi3Status => ffi::free_fmu_state;
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi2::free_fmu_state;
             fmi3SerializedFMUStateSize(
                 c: $crate::fmi3::ffi::fmi3Instance,
                 state: $crate::fmi3::ffi::fmi3FMUState,
                 size: *mut usize
-            ) -> $crate::fmi3::ffi::fmi3Status => ffi::serialized_fmu_state_size;
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi2::serialized_fmu_state_size;
             fmi3GetDirectionalDerivative(
                 c: $crate::fmi3::ffi::fmi3Instance,
                 unknowns: *const $crate::fmi3::ffi::fmi3ValueReference,
@@ -464,17 +464,17 @@ macro_rules! export_fmi3 {
             fmi3SetTime(
                 c: $crate::fmi3::ffi::fmi3Instance,
                 time: $crate::fmi3::ffi::fmi3Float64
-            ) -> $crate::fmi3::ffi::fmi3Status => ffi::set_time;
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi2::set_time;
             fmi3SetContinuousStates(
                 c: $crate::fmi3::ffi::fmi3Instance,
                 x: *const $crate::fmi3::ffi::fmi3Float64,
                 nx: usize
-            ) -> $crate::fmi3::ffi::fmi3Status => ffi::set_continuous_states;
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi2::set_continuous_states;
             fmi3GetEventIndicators(
                 c: $crate::fmi3::ffi::fmi3Instance,
                 values: *mut $crate::fmi3::ffi::fmi3Float64,
                 n: usize
-            ) -> $crate::fmi3::ffi::fmi3Status => ffi::get_event_indicators;
+            ) -> $crate::fmi3::ffi::fmi3Status => ffi2::get_event_indicators;
             fmi3DoStep(
                 c: $crate::fmi3::ffi::fmi3Instance,
                 current_communication_point: $crate::fmi3::ffi::fmi3Float64,
@@ -658,7 +658,7 @@ macro_rules! __fmi3_unsupported {
 }
 
 /// The functions that forward their arguments unchanged to a generic body in
-/// [`crate::ffi`] or [`crate::ffi3`], for [`export_fmi3!`](crate::export_fmi3).
+/// [`crate::ffi2`] or [`crate::ffi3`], for [`export_fmi3!`](crate::export_fmi3).
 #[doc(hidden)]
 #[macro_export]
 macro_rules! __fmi3_forward {

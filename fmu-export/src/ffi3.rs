@@ -1,8 +1,8 @@
 //! The FMI 3.0 C ABI: the generic bodies of the exported `fmi3*` functions.
 //!
-//! Every entry point has the shape of the FMI 2.0 ones in [`crate::ffi`], whose helpers
+//! Every entry point has the shape of the FMI 2.0 ones in [`crate::ffi2`], whose helpers
 //! it shares: check the instance and the pointer arguments, run the call inside
-//! `catch_unwind` after the state-machine check ([`crate::ffi`]'s `call`), call a safe
+//! `catch_unwind` after the state-machine check ([`crate::ffi2`]'s `call`), call a safe
 //! [`Instance`] method, and map its result to an `fmi3Status` (the status values are
 //! the same numbers in both standards). The instance is the same [`Instance`] as for
 //! FMI 2.0, created for [`Standard::Fmi3`], so both builds of a model run the same
@@ -18,7 +18,7 @@
 //! Besides the table's variables, the FMI 3.0 build has the independent variable
 //! `time` (FMI 3.0 requires one), with the value reference after the table's last.
 
-use crate::ffi::{c_str, call, in_slice, keep_loaded, out_slice, write_out};
+use crate::ffi2::{c_str, call, in_slice, keep_loaded, out_slice, write_out};
 use crate::instance::{FmuKind, Instance, article};
 use crate::logging::{Category, LogCallback, LogSink, Logger};
 use crate::state::{Function, Standard};

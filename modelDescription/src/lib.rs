@@ -6,7 +6,7 @@
 //!
 //! - the value references (a variable's value reference is its index in the table),
 //! - the get/set dispatch of the FMI export layer (each row carries typed accessors),
-//! - `modelDescription.xml` ([`model_description_xml`]),
+//! - `modelDescription.xml` ([`model_description_xml_fmi2`]),
 //! - the GUID ([`guid`], a UUID v5 of the model name and the table), and
 //! - the generated HTML documentation ([`documentation_html`]).
 //!
@@ -63,7 +63,7 @@ mod xml;
 pub use docs::documentation_html;
 pub use guid::guid;
 pub use units::{BaseUnit, UnitDefinition, unit_definition};
-pub use xml::{TIME_NAME, XmlError, model_description_xml, model_description_xml_fmi3};
+pub use xml::{TIME_NAME, XmlError, model_description_xml_fmi2, model_description_xml_fmi3};
 
 /// The schema vocabulary (causality, variability, initial, types) and its rules are
 /// the shared FMI 2.0 vocabulary's, which the importer's XML reader uses too.

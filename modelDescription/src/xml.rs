@@ -1,6 +1,6 @@
 //! `modelDescription.xml` generation, and the FMI 2.0 rules a table must follow.
 //!
-//! [`model_description_xml`] first checks the table against the FMI 2.0.4 rules that
+//! [`model_description_xml_fmi2`] first checks the table against the FMI 2.0.4 rules that
 //! the schema alone does not express (causality/variability/initial combinations,
 //! start values, references between variables, the `<ModelStructure>` sets), then
 //! writes the document. The output is deterministic: no date, no machine data.
@@ -600,7 +600,7 @@ fn empty(w: &mut Writer<Vec<u8>>, name: &str, attrs: &Attrs) -> io::Result<()> {
 ///   is not an initial unknown, or listing something that is not an input, a
 ///   variable with effective initial exact, or the independent variable;
 /// - text that XML 1.0 cannot represent (control characters).
-pub fn model_description_xml<M>(
+pub fn model_description_xml_fmi2<M>(
     info: &ModelInfo,
     variables: &[ScalarVariable<M>],
 ) -> Result<String, XmlError> {

@@ -1,7 +1,9 @@
 //! The committed modelDescription.xml is what the variable table generates, and its
 //! GUID is the one the binary accepts.
 
-use fmu_export::{FmuModel, check_committed_model_description, model_description_xml, model_guid};
+use fmu_export::{
+    FmuModel, check_committed_model_description, model_description_xml_fmi2, model_guid,
+};
 use plant_fmu::InvertedPendulum;
 use std::path::Path;
 
@@ -15,7 +17,7 @@ fn committed_model_description_is_current() {
 
 #[test]
 fn xml_carries_the_binary_guid_and_identifier() {
-    let xml = model_description_xml::<InvertedPendulum>().expect("the table is valid");
+    let xml = model_description_xml_fmi2::<InvertedPendulum>().expect("the table is valid");
     assert!(xml.contains(&format!("guid=\"{}\"", model_guid::<InvertedPendulum>())));
     let identifier = InvertedPendulum::info().model_identifier;
     assert!(xml.contains(&format!("<CoSimulation modelIdentifier=\"{identifier}\"")));

@@ -131,7 +131,7 @@ impl Fmi3Api {
 }
 
 /// One unpacked FMI 3.0 archive: its description and its extracted binary.
-pub struct Fmu3 {
+pub struct Fmu {
     pub model_identifier: String,
     pub instantiation_token: String,
     /// `(name, value reference)` of every variable.
@@ -140,10 +140,10 @@ pub struct Fmu3 {
     _dir: tempfile::TempDir,
 }
 
-impl Fmu3 {
+impl Fmu {
     /// Extracts `modelDescription.xml` and this platform's binary of the FMI 3.0 `.fmu`
     /// at `path` into a temporary directory deleted on drop.
-    pub fn unpack_file(path: &Path) -> Result<Fmu3, String> {
+    pub fn unpack_file(path: &Path) -> Result<Fmu, String> {
         let file = std::fs::File::open(path)
             .map_err(|e| format!("cannot open {}: {e}", path.display()))?;
         let mut archive = zip::ZipArchive::new(file).map_err(|e| e.to_string())?;
@@ -183,7 +183,7 @@ impl Fmu3 {
                 variables.push((name, vr));
             }
         }
-        Ok(Fmu3 {
+        Ok(Fmu {
             model_identifier,
             instantiation_token,
             variables,
@@ -238,7 +238,7 @@ unsafe extern "C" fn record_message(
 }
 
 /// One FMI 3.0 Co-Simulation instance, freed on drop.
-pub struct Instance3<'a> {
+pub struct Instance<'a> {
     api: &'a Fmi3Api,
     instance: fmi3Instance,
     name: String,
@@ -246,15 +246,15 @@ pub struct Instance3<'a> {
     messages: Box<Messages>,
 }
 
-impl<'a> Instance3<'a> {
+impl<'a> Instance<'a> {
     /// `fmi3InstantiateCoSimulation` (no event mode, no early return); panics on NULL,
     /// showing the log.
-    pub fn co_simulation(api: &'a Fmi3Api, fmu: &Fmu3, name: &str) -> Instance3<'a> {
-        Instance3::with_token(api, &fmu.instantiation_token, name)
+    pub fn co_simulation(api: &'a Fmi3Api, fmu: &Fmu, name: &str) -> Instance<'a> {
+        Instance::with_token(api, &fmu.instantiation_token, name)
     }
 
     /// [`co_simulation`](Self::co_simulation) of a binary known by its token alone.
-    pub fn with_token(api: &'a Fmi3Api, token: &str, name: &str) -> Instance3<'a> {
+    pub fn with_token(api: &'a Fmi3Api, token: &str, name: &str) -> Instance<'a> {
         let messages: Box<Messages> = Box::default();
         let c_name = CString::new(name).expect("instance name without NUL");
         let token = CString::new(token).expect("token without NUL");
@@ -281,7 +281,7 @@ impl<'a> Instance3<'a> {
             "fmi3InstantiateCoSimulation({name:?}) returned NULL: {:?}",
             messages.lock().unwrap_or_else(|e| e.into_inner())
         );
-        Instance3 {
+        Instance {
             api,
             instance,
             name: name.to_string(),
@@ -426,7 +426,7 @@ impl<'a> Instance3<'a> {
     }
 }
 
-impl Drop for Instance3<'_> {
+impl Drop for Instance<'_> {
     fn drop(&mut self) {
         // SAFETY: a live instance of this library, freed once.
         unsafe { (self.api.free_instance)(self.instance) };

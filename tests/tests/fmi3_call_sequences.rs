@@ -163,7 +163,7 @@ impl Api {
 }
 
 /// An unpacked FMI 3.0 archive: its token, its variables by name, its binary.
-struct Fmu3 {
+struct Fmu {
     _dir: tempfile::TempDir,
     token: String,
     library: PathBuf,
@@ -171,8 +171,8 @@ struct Fmu3 {
     model_exchange: bool,
 }
 
-impl Fmu3 {
-    fn unpack(model_identifier: &str) -> Fmu3 {
+impl Fmu {
+    fn unpack(model_identifier: &str) -> Fmu {
         let path = fmi3_fmu_path(model_identifier);
         let file = std::fs::File::open(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let mut archive = zip::ZipArchive::new(file).expect("a zip archive");
@@ -206,7 +206,7 @@ impl Fmu3 {
                 ));
             }
         }
-        Fmu3 {
+        Fmu {
             _dir: dir,
             token,
             library,
@@ -282,7 +282,7 @@ fn value() -> BoxedStrategy<f64> {
     .boxed()
 }
 
-fn op(fmu: &Fmu3) -> BoxedStrategy<Op> {
+fn op(fmu: &Fmu) -> BoxedStrategy<Op> {
     let readable: Vec<Vr> = fmu.variables.iter().map(|v| v.1).chain([9999]).collect();
     // Parameters any value in [0, 1) suits: the plant's initial conditions, the
     // controller's gains (others, like the sample period, constrain later calls).
@@ -330,7 +330,7 @@ fn op(fmu: &Fmu3) -> BoxedStrategy<Op> {
     .boxed()
 }
 
-fn case(fmu: &Fmu3) -> impl Strategy<Value = Case> + use<> {
+fn case(fmu: &Fmu) -> impl Strategy<Value = Case> + use<> {
     let model_exchange = if fmu.model_exchange {
         prop_oneof![2 => Just(false), 1 => Just(true)].boxed()
     } else {
@@ -418,7 +418,7 @@ fn legal(op: &Op, state: State, me: bool) -> bool {
     }
 }
 
-fn run_case(api: &Api, fmu: &Fmu3, case: &Case) -> Result<(), TestCaseError> {
+fn run_case(api: &Api, fmu: &Fmu, case: &Case) -> Result<(), TestCaseError> {
     take_log();
     let name = CString::new("sequence").expect("no NUL");
     let token = CString::new(fmu.token.clone()).expect("no NUL");
@@ -492,7 +492,7 @@ fn run_case(api: &Api, fmu: &Fmu3, case: &Case) -> Result<(), TestCaseError> {
 #[allow(clippy::too_many_arguments)]
 fn check_call(
     api: &Api,
-    fmu: &Fmu3,
+    fmu: &Fmu,
     c: Instance,
     op: &Op,
     me: bool,
@@ -744,7 +744,7 @@ fn check_call(
 }
 
 fn run_property(model_identifier: &str) {
-    let fmu = Fmu3::unpack(model_identifier);
+    let fmu = Fmu::unpack(model_identifier);
     let api = Api::load(&fmu.library);
     let defaults = Config::default();
     let config = Config {

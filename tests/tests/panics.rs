@@ -10,7 +10,7 @@
 //! (`cargo xtask test`): there the fixture is a DLL built with the same cross toolchain
 //! and `panic_unwind` as the Windows FMUs.
 
-use fmu_tests::fmi3::{FMI3_ERROR, FMI3_OK, Fmi3Api, Instance3};
+use fmu_tests::fmi3::{self, FMI3_ERROR, FMI3_OK, Fmi3Api};
 use fmu_tests::*;
 use libloading::Library;
 use std::ffi::{CStr, CString, c_char};
@@ -207,7 +207,7 @@ fn a_panic_on_an_importer_thread_is_caught_too() {
 fn a_panic_in_an_fmi3_step_is_caught_and_reported() {
     let guid = fixture_guid();
     let api = Fmi3Api::load(&fixture_path()).unwrap_or_else(|e| panic!("{e}"));
-    let instance = Instance3::with_token(&api, &guid, "fixture");
+    let instance = fmi3::Instance::with_token(&api, &guid, "fixture");
     instance.set_float64(&[PANIC_AT], &[0.05]);
     instance.enter_initialization_mode(0.0, 1.0);
     instance.exit_initialization_mode();

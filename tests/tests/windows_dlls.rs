@@ -11,7 +11,7 @@
 //! [`MEMORY_BOUND`].
 #![cfg(windows)]
 
-use fmu_tests::fmi3::{Fmu3, Instance3};
+use fmu_tests::fmi3;
 use fmu_tests::*;
 use std::ffi::c_void;
 use std::io::Write;
@@ -165,13 +165,13 @@ fn fmi2_cycles() {
 
 fn fmi3_cycles() {
     for id in [PLANT, CONTROLLER] {
-        let fmu = Fmu3::unpack_file(&fmi3_fmu_path(id)).unwrap_or_else(|e| panic!("{e}"));
+        let fmu = fmi3::Fmu::unpack_file(&fmi3_fmu_path(id)).unwrap_or_else(|e| panic!("{e}"));
         let output = if id == PLANT { "theta" } else { "u" };
         let vr = fmu.vr(output);
         let mut first = None;
         cycles(&format!("{id} (FMI 3.0)"), |round| {
             let api = fmu.load();
-            let instance = Instance3::co_simulation(&api, &fmu, &format!("round {round}"));
+            let instance = fmi3::Instance::co_simulation(&api, &fmu, &format!("round {round}"));
             instance.enter_initialization_mode(0.0, 1.0);
             instance.exit_initialization_mode();
             for k in 0..5 {

@@ -25,7 +25,7 @@ pub const TIME_NAME: &str = "time";
 /// Renders the FMI 3.0 `modelDescription.xml` of a table, with `log_categories` (the
 /// FMI 3.0 build's, whose descriptions name FMI 3.0 statuses) in `<LogCategories>`.
 ///
-/// The table is checked as for [`model_description_xml`]; in addition it must not
+/// The table is checked as for [`model_description_xml_fmi2`]; in addition it must not
 /// declare an independent variable or a variable named `time`, because this view
 /// adds `time` itself.
 pub fn model_description_xml_fmi3<M>(

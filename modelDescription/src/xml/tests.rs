@@ -265,7 +265,7 @@ fn example() -> Vec<ScalarVariable<M>> {
 }
 
 fn xml_of(info: &ModelInfo, vars: &[ScalarVariable<M>]) -> String {
-    model_description_xml(info, vars).unwrap_or_else(|e| panic!("{e}"))
+    model_description_xml_fmi2(info, vars).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// `(index, dependencies)` of each `<Unknown>` of a ModelStructure list.
@@ -660,7 +660,7 @@ fn write_documents_for_external_validation() {
 /// Asserts the table is rejected with a message containing every needle.
 #[track_caller]
 fn rejects(info: &ModelInfo, vars: &[ScalarVariable<M>], needles: &[&str]) {
-    match model_description_xml(info, vars) {
+    match model_description_xml_fmi2(info, vars) {
         Ok(_) => panic!("accepted; expected an error containing {needles:?}"),
         Err(e) => {
             let msg = e.to_string();

@@ -18,7 +18,7 @@
 //! - closed loop: the default scenario, the plant from `theta0 = 1.0` rad under the
 //!   nonlinear controller, 10 s.
 
-use fmu_tests::fmi3::{Fmi3Api, Fmu3, Instance3};
+use fmu_tests::fmi3::{self, Fmi3Api};
 use fmu_tests::{FMI2_OK, Fmi2Api, Fmu, Instance, PLATFORM, status_name};
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -116,8 +116,8 @@ impl Slave for Fmi2Slave<'_> {
 }
 
 struct Fmi3Slave<'a> {
-    fmu: &'a Fmu3,
-    instance: Instance3<'a>,
+    fmu: &'a fmi3::Fmu,
+    instance: fmi3::Instance<'a>,
 }
 
 impl Slave for Fmi3Slave<'_> {
@@ -222,14 +222,14 @@ fn run_fmi2(plant_path: &Path, controller_path: &Path) -> Result<String, String>
 }
 
 fn run_fmi3(plant_path: &Path, controller_path: &Path) -> Result<String, String> {
-    let plant_fmu = Fmu3::unpack_file(plant_path)?;
-    let controller_fmu = Fmu3::unpack_file(controller_path)?;
+    let plant_fmu = fmi3::Fmu::unpack_file(plant_path)?;
+    let controller_fmu = fmi3::Fmu::unpack_file(controller_path)?;
     let plant_api = Fmi3Api::load(&plant_fmu.library_path)?;
     let controller_api = Fmi3Api::load(&controller_fmu.library_path)?;
     let mut out = String::new();
     let slave = |api, fmu, name| Fmi3Slave {
         fmu,
-        instance: Instance3::co_simulation(api, fmu, name),
+        instance: fmi3::Instance::co_simulation(api, fmu, name),
     };
     open_loop(&slave(&plant_api, &plant_fmu, "plant"), &mut out);
     closed_loop(
