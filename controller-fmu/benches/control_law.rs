@@ -7,8 +7,10 @@ use controller_fmu::model::VARIABLES;
 use criterion::{Criterion, criterion_group, criterion_main};
 use model_description::value_reference;
 use pendulum_model::control::{ControllerConfig, SampledController};
-use std::ffi::c_void;
 use std::hint::black_box;
+
+#[path = "../../fmu-export/support/bench_instance.rs"]
+mod bench_instance;
 
 fn direct(c: &mut Criterion) {
     let mut controller = SampledController::new(ControllerConfig::default());
@@ -19,31 +21,13 @@ fn direct(c: &mut Criterion) {
 }
 
 fn through_c_abi(c: &mut Criterion) {
-    use fmu_export::ffi2::{FMI2_OK, fmi2CallbackFunctions};
-    let guid =
-        std::ffi::CString::new(fmu_export::model_guid::<controller_fmu::NonlinearController>())
-            .expect("a GUID has no NUL");
-    let callbacks = fmi2CallbackFunctions {
-        // FMI 2.0 requires a logger (an instantiation without one returns NULL).
-        logger: Some(fmu_export::ffi2::discarding_logger()),
-        allocate_memory: None,
-        free_memory: None,
-        step_finished: None,
-        component_environment: std::ptr::null_mut::<c_void>(),
-    };
-    // SAFETY: valid strings and callbacks; the component is used as the standard says
-    // and freed at the end.
+    use fmu_export::ffi2::FMI2_OK;
+    let (component, _callbacks) = bench_instance::instantiate(
+        controller_fmu::fmi2Instantiate,
+        fmu_export::model_guid::<controller_fmu::NonlinearController>(),
+    );
+    // SAFETY: the component is used as the standard says and freed at the end.
     unsafe {
-        let component = controller_fmu::fmi2Instantiate(
-            c"bench".as_ptr(),
-            1,
-            guid.as_ptr(),
-            std::ptr::null(),
-            &callbacks,
-            0,
-            0,
-        );
-        assert!(!component.is_null());
         assert_eq!(
             controller_fmu::fmi2EnterInitializationMode(component),
             FMI2_OK

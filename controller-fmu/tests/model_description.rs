@@ -1,24 +1,16 @@
-//! The committed modelDescription.xml is what the variable table generates, and its
-//! GUID is the one the binary accepts.
+//! The committed FMI 2.0 `modelDescription.xml` is what the variable table generates, and
+//! it carries the GUID the binary accepts.
 
 use controller_fmu::NonlinearController;
-use fmu_export::{
-    FmuModel, check_committed_model_description, model_description_xml_fmi2, model_guid,
-};
-use std::path::Path;
+use fmu_export::Standard;
 
 #[test]
 fn committed_model_description_is_current() {
-    let committed = Path::new(env!("CARGO_MANIFEST_DIR")).join("modelDescription.xml");
-    if let Err(e) = check_committed_model_description::<NonlinearController>(&committed) {
-        panic!("{e}");
-    }
-}
-
-#[test]
-fn xml_carries_the_binary_guid_and_identifier() {
-    let xml = model_description_xml_fmi2::<NonlinearController>().expect("the table is valid");
-    assert!(xml.contains(&format!("guid=\"{}\"", model_guid::<NonlinearController>())));
-    let identifier = NonlinearController::info().model_identifier;
-    assert!(xml.contains(&format!("<CoSimulation modelIdentifier=\"{identifier}\"")));
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let committed = dir.join("modelDescription.xml");
+    fmu_export::check_committed_model_description_for::<NonlinearController>(
+        Standard::Fmi2,
+        &committed,
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
 }

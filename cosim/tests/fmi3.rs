@@ -9,15 +9,7 @@ use std::path::PathBuf;
 use common::*;
 
 fn fmi3(model: &str) -> PathBuf {
-    let path = workspace_root()
-        .join("../shared/reference-fmus/fmi3")
-        .join(format!("{model}.fmu"));
-    assert!(
-        path.is_file(),
-        "{} is missing: the Reference FMUs belong beside the workspace (../shared/reference-fmus)",
-        path.display()
-    );
-    path
+    reference_fmu("fmi3", model)
 }
 
 #[test]
@@ -205,7 +197,7 @@ fn fmi3_states_save_and_resume_exactly() {
     let text = format!(
         "step = 0.01\nstop_time = 3\n[fmus.ball]\npath = {:?}\n[fmus.d2]\npath = {:?}\n",
         fmi3("BouncingBall"),
-        workspace_root().join("../shared/reference-fmus/fmi2/Dahlquist.fmu")
+        reference_fmu("fmi2", "Dahlquist")
     );
     std::fs::write(&scenario, text).unwrap();
     let full = dir.path().join("full.mcap");

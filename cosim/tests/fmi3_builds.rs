@@ -9,17 +9,7 @@ use common::*;
 use std::path::Path;
 
 fn fmi3(name: &str) -> String {
-    let path = workspace_root()
-        .join("target")
-        .join("fmu")
-        .join("fmi3")
-        .join(format!("{name}.fmu"));
-    assert!(
-        path.is_file(),
-        "{} is missing; run `cargo xtask fmus` first",
-        path.display()
-    );
-    path.to_string_lossy().into_owned()
+    fmu(&format!("fmi3/{name}")).to_string_lossy().into_owned()
 }
 
 /// Runs a scenario file into `dir`, returns (MCAP contents, CSV text, stdout).

@@ -332,20 +332,12 @@ fn fmus_without_directional_derivatives_are_refused() {
     }
 }
 
-fn reference3(model: &str) -> std::path::PathBuf {
-    let path = workspace_root()
-        .join("../shared/reference-fmus/fmi3")
-        .join(format!("{model}.fmu"));
-    assert!(path.is_file(), "{} is missing", path.display());
-    path
-}
-
 /// FMI 3.0 through Model Exchange: the Reference FMUs declare no directional
 /// derivatives, so the columns are central differences of exactly linear models.
 #[test]
 fn fmi3_reference_fmus_linearize_through_model_exchange() {
     let lin = linearize(
-        &reference3("Dahlquist"),
+        &reference_fmu("fmi3", "Dahlquist"),
         &["k=3".to_string(), "x=2".to_string()],
     )
     .unwrap();
@@ -369,7 +361,7 @@ fn fmi3_reference_fmus_linearize_through_model_exchange() {
     assert!((lin.eigenvalues[0].re + 3.0).abs() < 1e-6);
     assert!(lin.notes.iter().any(|n| n.contains("central differences")));
 
-    let lin = linearize(&reference3("BouncingBall"), &[]).unwrap();
+    let lin = linearize(&reference_fmu("fmi3", "BouncingBall"), &[]).unwrap();
     assert_eq!(lin.states, ["h", "v"]);
     assert_close(
         &DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]),
@@ -387,7 +379,7 @@ fn fmi3_reference_fmus_linearize_through_model_exchange() {
     // Feedthrough: no states; D of its continuous Float64 input (the discrete one
     // cannot be moved in continuous-time mode).
     let lin = linearize(
-        &reference3("Feedthrough"),
+        &reference_fmu("fmi3", "Feedthrough"),
         &["Float64_continuous_input=2".to_string()],
     )
     .unwrap();
@@ -410,7 +402,7 @@ fn fmi3_reference_fmus_linearize_through_model_exchange() {
 fn an_fmi3_fmu_without_model_exchange_is_refused_by_name() {
     let dir = tempfile::tempdir().unwrap();
     let copy = dir.path().join("cs_only.fmu");
-    with_model_description(&reference3("Dahlquist"), &copy, |xml| {
+    with_model_description(&reference_fmu("fmi3", "Dahlquist"), &copy, |xml| {
         let start = xml.find("<ModelExchange").unwrap();
         let end = start + xml[start..].find("/>").unwrap() + 2;
         format!("{}{}", &xml[..start], &xml[end..])

@@ -454,7 +454,7 @@ fn wrong_fmi_version() {
 
 /// The FMI 3.0 Reference FMU with a variable of every type.
 fn feedthrough3() -> PathBuf {
-    let path = workspace_root().join("../shared/reference-fmus/fmi3/Feedthrough.fmu");
+    let path = reference_fmu("fmi3", "Feedthrough");
     assert!(path.is_file(), "{} is missing", path.display());
     path
 }

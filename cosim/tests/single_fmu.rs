@@ -6,23 +6,9 @@
 mod common;
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use common::*;
-
-fn reference_dir() -> PathBuf {
-    let dir = workspace_root().join("../shared/reference-fmus");
-    assert!(
-        dir.join("fmi2").is_dir(),
-        "{} is missing: the Reference FMUs belong beside the workspace",
-        dir.display()
-    );
-    dir
-}
-
-fn reference_fmu(standard: &str, model: &str) -> PathBuf {
-    reference_dir().join(standard).join(format!("{model}.fmu"))
-}
 
 /// A CSV file as its header and rows of cells.
 struct Table {

@@ -458,7 +458,7 @@ fn csv_rows(path: &Path) -> Vec<Vec<f64>> {
 }
 
 fn bouncing_ball() -> std::path::PathBuf {
-    let path = workspace_root().join("../shared/reference-fmus/fmi2/BouncingBall.fmu");
+    let path = reference_fmu("fmi2", "BouncingBall");
     assert!(path.is_file(), "{} is missing", path.display());
     path
 }

@@ -306,21 +306,32 @@ pub fn write_fmu_files_for<M: FmuModel>(
     )
 }
 
-/// Compares the committed copy of a model's `modelDescription.xml` with the one its
-/// table generates now. With the environment variable `UPDATE_MODEL_DESCRIPTION` set,
-/// it rewrites the committed copy instead.
-pub fn check_committed_model_description<M: FmuModel>(
-    committed: &std::path::Path,
-) -> std::result::Result<(), String> {
-    check_committed_model_description_for::<M>(Standard::Fmi2, committed)
-}
-
-/// [`check_committed_model_description`] for the model's XML in `standard`.
+/// Compares the committed copy of a model's `modelDescription.xml` in `standard` with
+/// the one its table generates now, and checks that the generated one carries the
+/// GUID (FMI 3.0: instantiation token) the binary accepts and the model identifier.
+/// With the environment variable `UPDATE_MODEL_DESCRIPTION` set, it rewrites the
+/// committed copy instead.
 pub fn check_committed_model_description_for<M: FmuModel>(
     standard: Standard,
     committed: &std::path::Path,
 ) -> std::result::Result<(), String> {
     let generated = model_description_xml_for::<M>(standard).map_err(|e| e.to_string())?;
+    // What the binary checks at instantiation must be what the XML says.
+    let token = match standard {
+        Standard::Fmi2 => "guid",
+        Standard::Fmi3 => "instantiationToken",
+    };
+    for expected in [
+        format!("{token}=\"{}\"", model_guid::<M>()),
+        format!(
+            "<CoSimulation modelIdentifier=\"{}\"",
+            M::info().model_identifier
+        ),
+    ] {
+        if !generated.contains(&expected) {
+            return Err(format!("the generated XML lacks {expected}"));
+        }
+    }
     if std::env::var_os("UPDATE_MODEL_DESCRIPTION").is_some() {
         return std::fs::write(committed, &generated)
             .map_err(|e| format!("cannot write {}: {e}", committed.display()));

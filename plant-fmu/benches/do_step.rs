@@ -7,8 +7,10 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use model_description::value_reference;
 use pendulum_model::PlantParams;
 use pendulum_model::plant::{CartPendulum, State};
-use std::ffi::c_void;
 use std::hint::black_box;
+
+#[path = "../../fmu-export/support/bench_instance.rs"]
+mod bench_instance;
 
 const STEP: f64 = 0.02;
 const THETA0: u32 = value_reference(plant_fmu::model::VARIABLES, "theta0");
@@ -28,30 +30,13 @@ fn direct(c: &mut Criterion) {
 }
 
 fn through_c_abi(c: &mut Criterion) {
-    use fmu_export::ffi2::{FMI2_OK, fmi2CallbackFunctions};
-    let guid = std::ffi::CString::new(fmu_export::model_guid::<plant_fmu::InvertedPendulum>())
-        .expect("a GUID has no NUL");
-    let callbacks = fmi2CallbackFunctions {
-        // FMI 2.0 requires a logger (an instantiation without one returns NULL).
-        logger: Some(fmu_export::ffi2::discarding_logger()),
-        allocate_memory: None,
-        free_memory: None,
-        step_finished: None,
-        component_environment: std::ptr::null_mut::<c_void>(),
-    };
-    // SAFETY: valid strings and callbacks; the component is used as the standard says
-    // and freed at the end.
+    use fmu_export::ffi2::FMI2_OK;
+    let (component, _callbacks) = bench_instance::instantiate(
+        plant_fmu::fmi2Instantiate,
+        fmu_export::model_guid::<plant_fmu::InvertedPendulum>(),
+    );
+    // SAFETY: the component is used as the standard says and freed at the end.
     unsafe {
-        let component = plant_fmu::fmi2Instantiate(
-            c"bench".as_ptr(),
-            1,
-            guid.as_ptr(),
-            std::ptr::null(),
-            &callbacks,
-            0,
-            0,
-        );
-        assert!(!component.is_null());
         assert_eq!(
             plant_fmu::fmi2SetupExperiment(component, 0, 0.0, 0.0, 0, 0.0),
             FMI2_OK

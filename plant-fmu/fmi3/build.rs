@@ -1,13 +1,6 @@
-//! Link options of the FMU binary: as for the FMI 2.0 build.
+//! Link options of the FMU binary, shared by every FMU crate.
+include!("../../fmu-export/support/link_options.rs");
+
 fn main() {
-    // Importers unload the library after fmi3FreeInstance; nodelete keeps its code
-    // mapped so that thread-local destructors registered by the Rust runtime stay valid.
-    // It is an ELF linker option (MinGW's ld refuses `-z`): the Windows build pins
-    // itself on its first instantiation instead (fmu-export's ffi2.rs).
-    let os = std::env::var("CARGO_CFG_TARGET_OS").unwrap_or_default();
-    let family = std::env::var("CARGO_CFG_TARGET_FAMILY").unwrap_or_default();
-    let elf = !matches!(os.as_str(), "windows" | "macos" | "ios" | "uefi") && family != "wasm";
-    if elf {
-        println!("cargo:rustc-cdylib-link-arg=-Wl,-z,nodelete");
-    }
+    print_link_options();
 }

@@ -1,30 +1,23 @@
-//! The committed modelDescription.xml is what the variable table generates, and its
-//! GUID is the one the binary accepts.
+//! The committed FMI 2.0 `modelDescription.xml` is what the variable table generates, and
+//! it carries the GUID the binary accepts.
 
-use fmu_export::{
-    FmuModel, check_committed_model_description, model_description_xml_fmi2, model_guid,
-};
+use fmu_export::Standard;
 use plant_fmu::InvertedPendulum;
-use std::path::Path;
 
 #[test]
 fn committed_model_description_is_current() {
-    let committed = Path::new(env!("CARGO_MANIFEST_DIR")).join("modelDescription.xml");
-    if let Err(e) = check_committed_model_description::<InvertedPendulum>(&committed) {
-        panic!("{e}");
-    }
-}
-
-#[test]
-fn xml_carries_the_binary_guid_and_identifier() {
-    let xml = model_description_xml_fmi2::<InvertedPendulum>().expect("the table is valid");
-    assert!(xml.contains(&format!("guid=\"{}\"", model_guid::<InvertedPendulum>())));
-    let identifier = InvertedPendulum::info().model_identifier;
-    assert!(xml.contains(&format!("<CoSimulation modelIdentifier=\"{identifier}\"")));
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let committed = dir.join("modelDescription.xml");
+    fmu_export::check_committed_model_description_for::<InvertedPendulum>(
+        Standard::Fmi2,
+        &committed,
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
 }
 
 #[test]
 fn the_guid_is_computed_once_and_is_the_table_hash() {
+    use fmu_export::{FmuModel, model_guid};
     let first = model_guid::<InvertedPendulum>();
     // Cached: the same string, not a new one.
     assert!(std::ptr::eq(first, model_guid::<InvertedPendulum>()));

@@ -13,27 +13,32 @@ const H: f64 = 0.02;
 /// A Model Exchange plant with `theta0` and `u`, initialized, in Event Mode.
 fn me_plant<'a>(api: &'a Fmi2Api, fmu: &Fmu, name: &str, theta0: f64, u: f64) -> Instance<'a> {
     let me = Instance::model_exchange(api, fmu, name);
-    assert_ok(
-        &me,
-        "fmi2SetupExperiment",
-        me.setup_experiment(0.0, Some(1.0)),
-    );
-    assert_ok(
-        &me,
-        "fmi2EnterInitializationMode",
-        me.enter_initialization_mode(),
-    );
-    assert_ok(
-        &me,
-        "fmi2SetReal(theta0, u)",
-        me.set_real(&[fmu.vr("theta0"), fmu.vr("u")], &[theta0, u]),
-    );
+    enter_initialization(&me, fmu, theta0, u);
     assert_ok(
         &me,
         "fmi2ExitInitializationMode",
         me.exit_initialization_mode(),
     );
     me
+}
+
+/// Sets up the experiment on `me` and enters Initialization Mode with `theta0` and `u`.
+fn enter_initialization(me: &Instance, fmu: &Fmu, theta0: f64, u: f64) {
+    assert_ok(
+        me,
+        "fmi2SetupExperiment",
+        me.setup_experiment(0.0, Some(1.0)),
+    );
+    assert_ok(
+        me,
+        "fmi2EnterInitializationMode",
+        me.enter_initialization_mode(),
+    );
+    assert_ok(
+        me,
+        "fmi2SetReal(theta0, u)",
+        me.set_real(&[fmu.vr("theta0"), fmu.vr("u")], &[theta0, u]),
+    );
 }
 
 /// One event iteration, as FMPy does it: fmi2NewDiscreteStates until nothing is
@@ -119,21 +124,7 @@ fn model_exchange_happy_path_matches_the_equations_and_co_simulation() {
     let me = Instance::model_exchange(&api, &fmu, "me");
     // Nominals may be asked for before initialization.
     assert_eq!(me.get_nominals(4), (FMI2_OK, vec![1.0; 4]));
-    assert_ok(
-        &me,
-        "fmi2SetupExperiment",
-        me.setup_experiment(0.0, Some(1.0)),
-    );
-    assert_ok(
-        &me,
-        "fmi2EnterInitializationMode",
-        me.enter_initialization_mode(),
-    );
-    assert_ok(
-        &me,
-        "fmi2SetReal(theta0, u)",
-        me.set_real(&[fmu.vr("theta0"), fmu.vr("u")], &[0.1, 1.0]),
-    );
+    enter_initialization(&me, &fmu, 0.1, 1.0);
     assert_eq!(states(&me), [0.1, 0.0, 0.0, 0.0], "in Initialization Mode");
     assert_eq!(me.get_event_indicators(0).0, FMI2_OK);
     assert_ok(

@@ -20,10 +20,8 @@
 use std::path::Path;
 use std::process::Command;
 
-use bench_stats::verdict;
-
 use super::Result;
-use super::child::{Case, os, print_timings, run_rounds};
+use super::child::{Case, Target, os, print_ratio, print_timings, run_rounds};
 
 /// FMPy's time over cosim's, at least.
 const FMPY_OVER_COSIM: f64 = 10.0;
@@ -184,26 +182,15 @@ fn print_table(cases: &[Case], rounds: usize, (steps, rhs): (u64, u64)) {
         "", "medians", "minima", "target"
     );
     print_timings(cases);
-    for (label, fmpy, cosim) in [
-        ("FMPy / cosim, BouncingBall", ball_fmpy, ball),
-        ("FMPy / cosim, VanDerPol", vdp_fmpy, vdp),
-    ] {
-        let (f, c) = (fmpy.timing(), cosim.timing());
-        println!(
-            "{:<58} {:>10} {:>10} {:>11}  {}",
-            label,
-            format!("{:.1}x", f.median_s / c.median_s),
-            format!("{:.1}x", f.min_s / c.min_s),
-            format!(">= {FMPY_OVER_COSIM}x"),
-            verdict(f.median_s / c.median_s >= FMPY_OVER_COSIM)
-        );
-    }
-    let (m, c) = (me_loop.timing(), cs_loop.timing());
-    println!(
-        "{:<58} {:>10} {:>10}",
+    let at_least = || Some(Target::AtLeast(FMPY_OVER_COSIM));
+    print_ratio("FMPy / cosim, BouncingBall", ball_fmpy, ball, 1, at_least());
+    print_ratio("FMPy / cosim, VanDerPol", vdp_fmpy, vdp, 1, at_least());
+    print_ratio(
         "closed loop: plant as ME / as Co-Simulation",
-        format!("{:.2}x", m.median_s / c.median_s),
-        format!("{:.2}x", m.min_s / c.min_s),
+        me_loop,
+        cs_loop,
+        2,
+        None,
     );
     println!(
         "{:<58} {:>10}",

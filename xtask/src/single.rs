@@ -29,7 +29,7 @@ use std::path::Path;
 use bench_stats::verdict;
 
 use super::Result;
-use super::child::{Case, os, print_timings, run_rounds};
+use super::child::{Case, Target, os, print_ratio, print_timings, run_rounds};
 
 /// The input file's handling over the same run with constant inputs.
 const INPUT_OVER_CONSTANT: f64 = 1.3;
@@ -152,32 +152,15 @@ fn print_table(cases: &[Case], rounds: usize) {
         "", "medians", "minima", "target"
     );
     print_timings(cases);
-    let (l, c, u, f) = (
-        long.timing(),
-        constant.timing(),
-        unset.timing(),
-        fmpy.timing(),
-    );
-    println!(
-        "{:<58} {:>10} {:>10} {:>11}  {}",
+    print_ratio(
         "1 000 000 rows / constant inputs",
-        format!("{:.2}x", l.median_s / c.median_s),
-        format!("{:.2}x", l.min_s / c.min_s),
-        format!("<= {INPUT_OVER_CONSTANT}x"),
-        verdict(l.median_s / c.median_s <= INPUT_OVER_CONSTANT)
+        long,
+        constant,
+        2,
+        Some(Target::AtMost(INPUT_OVER_CONSTANT)),
     );
-    println!(
-        "{:<58} {:>10} {:>10}",
-        "1 000 000 rows / no input file",
-        format!("{:.2}x", l.median_s / u.median_s),
-        format!("{:.2}x", l.min_s / u.min_s),
-    );
-    println!(
-        "{:<58} {:>10} {:>10}",
-        "FMPy / cosim, the same file",
-        format!("{:.1}x", f.median_s / l.median_s),
-        format!("{:.1}x", f.min_s / l.min_s),
-    );
+    print_ratio("1 000 000 rows / no input file", long, unset, 2, None);
+    print_ratio("FMPy / cosim, the same file", fmpy, long, 1, None);
     let growth = long.peak_mb() - short.peak_mb();
     println!(
         "{:<58} {:>10} {:>10} {:>11}  {}",

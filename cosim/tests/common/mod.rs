@@ -18,16 +18,36 @@ pub fn workspace_root() -> PathBuf {
         .to_owned()
 }
 
-/// `<workspace>/target/fmu/<name>.fmu`, which must exist.
+/// `<workspace>/target/fmu/<name>.fmu` (`fmi3/<name>` for an FMI 3.0 build), which
+/// must exist.
 pub fn fmu(name: &str) -> PathBuf {
-    let path = workspace_root()
-        .join("target/fmu")
-        .join(format!("{name}.fmu"));
-    assert!(
-        path.is_file(),
-        "{} is missing: run `cargo xtask fmus` in the workspace root first",
-        path.display()
-    );
+    existing(
+        workspace_root()
+            .join("target/fmu")
+            .join(format!("{name}.fmu")),
+        "run `cargo xtask fmus` in the workspace root first",
+    )
+}
+
+/// `../shared/reference-fmus`, the Modelica Reference FMUs beside the workspace.
+pub fn reference_dir() -> PathBuf {
+    existing(
+        workspace_root().join("../shared/reference-fmus"),
+        "the Reference FMUs belong beside the workspace",
+    )
+}
+
+/// The Reference FMU `model` of `standard` (`fmi2` or `fmi3`), which must exist.
+pub fn reference_fmu(standard: &str, model: &str) -> PathBuf {
+    existing(
+        reference_dir().join(standard).join(format!("{model}.fmu")),
+        "the Reference FMUs belong beside the workspace",
+    )
+}
+
+/// `path`, after asserting that it exists (`what_to_do` says how to get it).
+fn existing(path: PathBuf, what_to_do: &str) -> PathBuf {
+    assert!(path.exists(), "{} is missing: {what_to_do}", path.display());
     path
 }
 
