@@ -251,40 +251,15 @@ fn a_run_without_observers_steps_the_same_loop() {
 fn two_pairs_of_the_same_fmus_run_independently() {
     // Four libraries with identical symbol names in one process (RTLD_LOCAL), and two
     // instances of each model that must not share state.
-    let text = r#"
-step = 0.02
-stop_time = 2.0
-[fmus.plant]
-path = "target/fmu/InvertedPendulum.fmu"
-start = { theta0 = 1.0 }
-[fmus.controller]
-path = "target/fmu/NonlinearController.fmu"
-[fmus.plant2]
-path = "target/fmu/InvertedPendulum.fmu"
-start = { theta0 = 1.0 }
-[fmus.controller2]
-path = "target/fmu/NonlinearController.fmu"
-[[connections]]
-from = "plant.theta"
-to = "controller.theta"
-[[connections]]
-from = "plant.z"
-to = "controller.z"
-[[connections]]
-from = "controller.u"
-to = "plant.u"
-[[connections]]
-from = "plant2.theta"
-to = "controller2.theta"
-[[connections]]
-from = "plant2.z"
-to = "controller2.z"
-[[connections]]
-from = "controller2.u"
-to = "plant2.u"
-"#;
+    let one = default_toml(&[("stop_time = 10.0", "stop_time = 2.0")]);
+    let pair = &one[one.find("[fmus.plant]").expect("it has a plant")..];
+    let text = format!(
+        "{one}\n{}",
+        pair.replace("plant", "plant2")
+            .replace("controller", "controller2")
+    );
     let mut memory = MemoryRecorder::new();
-    Simulation::new(&scenario(text))
+    Simulation::new(&scenario(&text))
         .unwrap()
         .run(&mut [&mut memory])
         .unwrap();

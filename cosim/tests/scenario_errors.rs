@@ -7,33 +7,18 @@ use common::*;
 use harness::scenario::Override;
 use harness::{Error, Scenario, Simulation};
 
-/// The default scenario's FMU tables, followed by `connections`.
+/// The default scenario, 1 s long, with `connections` instead of its own.
 fn with_connections(connections: &str) -> Scenario {
-    scenario(&format!(
-        r#"
-step = 0.02
-stop_time = 1.0
-[fmus.plant]
-path = "target/fmu/InvertedPendulum.fmu"
-start = {{ theta0 = 1.0 }}
-[fmus.controller]
-path = "target/fmu/NonlinearController.fmu"
-{connections}
-"#
-    ))
+    let text = default_toml(&[("stop_time = 10.0", "stop_time = 1.0")]);
+    let tables = &text[..text.find("[[connections]]").expect("it has connections")];
+    scenario(&format!("{tables}{connections}"))
 }
 
-const GOOD: &str = r#"
-[[connections]]
-from = "plant.theta"
-to = "controller.theta"
-[[connections]]
-from = "plant.z"
-to = "controller.z"
-[[connections]]
-from = "controller.u"
-to = "plant.u"
-"#;
+/// The default scenario's connections.
+fn good() -> String {
+    let text = default_toml(&[]);
+    text[text.find("[[connections]]").expect("it has connections")..].to_string()
+}
 
 /// The scenario error message, asserting it is one.
 fn scenario_error(scenario: &Scenario) -> String {
@@ -56,12 +41,12 @@ fn assert_contains(text: &str, parts: &[&str]) {
 
 #[test]
 fn the_good_scenario_is_accepted() {
-    assert!(Simulation::new(&with_connections(GOOD)).is_ok());
+    assert!(Simulation::new(&with_connections(&good())).is_ok());
 }
 
 #[test]
 fn unknown_fmu_instance_gets_a_suggestion() {
-    let s = with_connections(&GOOD.replace("from = \"plant.theta\"", "from = \"plnat.theta\""));
+    let s = with_connections(&good().replace("from = \"plant.theta\"", "from = \"plnat.theta\""));
     let e = scenario_error(&s);
     assert_contains(
         &e,
@@ -75,11 +60,11 @@ fn unknown_fmu_instance_gets_a_suggestion() {
 
 #[test]
 fn unknown_variable_gets_a_suggestion() {
-    let s = with_connections(&GOOD.replace("from = \"plant.theta\"", "from = \"plant.thetta\""));
+    let s = with_connections(&good().replace("from = \"plant.theta\"", "from = \"plant.thetta\""));
     let e = scenario_error(&s);
     assert_contains(&e, &["unknown variable `thetta`", "did you mean `theta`?"]);
 
-    let mut s = with_connections(GOOD);
+    let mut s = with_connections(&good());
     s.fmus
         .get_mut("plant")
         .unwrap()
@@ -88,7 +73,7 @@ fn unknown_variable_gets_a_suggestion() {
     let e = scenario_error(&s);
     assert_contains(&e, &["fmus.plant.start.theta_0", "did you mean `theta0`?"]);
 
-    let mut s = with_connections(GOOD);
+    let mut s = with_connections(&good());
     s.overrides
         .push(Override::parse("controller.nonlinaer=false").unwrap());
     let e = scenario_error(&s);
@@ -103,7 +88,7 @@ fn unknown_variable_gets_a_suggestion() {
 
 #[test]
 fn connection_from_a_non_output() {
-    let s = with_connections(&GOOD.replace("from = \"plant.z\"", "from = \"controller.theta\""));
+    let s = with_connections(&good().replace("from = \"plant.z\"", "from = \"controller.theta\""));
     let e = scenario_error(&s);
     assert_contains(
         &e,
@@ -113,14 +98,14 @@ fn connection_from_a_non_output() {
             "`controller.theta` is an input",
         ],
     );
-    let s = with_connections(&GOOD.replace("from = \"plant.z\"", "from = \"plant.M\""));
+    let s = with_connections(&good().replace("from = \"plant.z\"", "from = \"plant.M\""));
     let e = scenario_error(&s);
     assert_contains(&e, &["`plant.M` is a parameter"]);
 }
 
 #[test]
 fn connection_to_a_non_input() {
-    let s = with_connections(&GOOD.replace("to = \"plant.u\"", "to = \"plant.theta\""));
+    let s = with_connections(&good().replace("to = \"plant.u\"", "to = \"plant.theta\""));
     let e = scenario_error(&s);
     assert_contains(
         &e,
@@ -140,7 +125,7 @@ fn type_mismatch() {
     with_model_description(&controller(), &edited, |xml| {
         xml.replace(r#"<Real unit="m" start="0.0"/>"#, r#"<Integer start="0"/>"#)
     });
-    let mut s = with_connections(GOOD);
+    let mut s = with_connections(&good());
     s.fmus.get_mut("controller").unwrap().path = edited;
     let e = scenario_error(&s);
     assert_contains(
@@ -154,7 +139,7 @@ fn type_mismatch() {
     );
 
     // A start value of the wrong type, in the file and with --set.
-    let mut s = with_connections(GOOD);
+    let mut s = with_connections(&good());
     s.fmus
         .get_mut("plant")
         .unwrap()
@@ -170,7 +155,7 @@ fn type_mismatch() {
             "float 1.5",
         ],
     );
-    let mut s = with_connections(GOOD);
+    let mut s = with_connections(&good());
     s.overrides
         .push(Override::parse("controller.nonlinear=maybe").unwrap());
     let e = scenario_error(&s);
@@ -186,8 +171,10 @@ fn type_mismatch() {
 
 #[test]
 fn an_input_fed_twice() {
-    let twice =
-        format!("{GOOD}\n[[connections]]\nfrom = \"plant.theta_enc\"\nto = \"controller.theta\"\n");
+    let twice = format!(
+        "{}\n[[connections]]\nfrom = \"plant.theta_enc\"\nto = \"controller.theta\"\n",
+        good()
+    );
     let e = scenario_error(&with_connections(&twice));
     assert_contains(
         &e,
@@ -207,7 +194,7 @@ fn an_unconnected_input_without_a_start_value() {
     with_model_description(&controller(), &edited, |xml| {
         xml.replace(r#"<Real unit="m" start="0.0"/>"#, r#"<Real unit="m"/>"#)
     });
-    let without_z = GOOD.replace(
+    let without_z = good().replace(
         "[[connections]]\nfrom = \"plant.z\"\nto = \"controller.z\"\n",
         "",
     );
@@ -233,12 +220,12 @@ fn an_unconnected_input_without_a_start_value() {
 #[test]
 fn a_step_that_is_not_positive() {
     for step in [0.0, -0.02] {
-        let mut s = with_connections(GOOD);
+        let mut s = with_connections(&good());
         s.step = step;
         let e = scenario_error(&s);
         assert_contains(&e, &["scenario: step", "greater than 0"]);
     }
-    let mut s = with_connections(GOOD);
+    let mut s = with_connections(&good());
     s.step = 1e-10;
     let e = scenario_error(&s);
     assert_contains(&e, &["scenario: step", "whole number of nanoseconds"]);
@@ -246,7 +233,7 @@ fn a_step_that_is_not_positive() {
 
 #[test]
 fn a_stop_time_before_the_start() {
-    let mut s = with_connections(GOOD);
+    let mut s = with_connections(&good());
     s.start_time = 2.0;
     s.stop_time = 1.0;
     let e = scenario_error(&s);
@@ -263,7 +250,7 @@ fn an_algebraic_loop() {
 
 #[test]
 fn a_start_value_on_an_output() {
-    let mut s = with_connections(GOOD);
+    let mut s = with_connections(&good());
     s.fmus
         .get_mut("plant")
         .unwrap()

@@ -59,22 +59,39 @@ const GRID_ARGS: [&str; 8] = [
 const GRID_RUNS: f64 = 10_000.0;
 
 /// How many timed runs of each kind.
+#[derive(clap::Args, Debug)]
 pub struct Options {
-    /// Rounds of `cosim bench` and the FMPy loop, alternating.
+    /// Rounds of `cosim bench` and the FMPy loop, alternating; runs are pooled (0
+    /// skips them and the memory figure, for the grid or scale benchmark alone).
+    #[arg(long, default_value_t = 3)]
     pub rounds: usize,
     /// Timed runs of each way per `cosim bench`.
+    #[arg(long, default_value_t = 41)]
     pub runs: usize,
     /// Timed runs per FMPy loop.
+    #[arg(long, default_value_t = 15)]
     pub fmpy_runs: usize,
-    /// `cosim run` children for the peak memory.
+    /// `cosim run` child processes to measure.
+    #[arg(long, default_value_t = 5)]
     pub cosim_runs: usize,
-    /// Rounds of the grid sweep, each once with 1 thread and once with 2 (0: skip).
+    /// Rounds of the 100 x 100 region-of-attraction grid, each with 1 and with 2
+    /// threads (0 skips it).
+    #[arg(long, default_value_t = 3)]
     pub grid_rounds: usize,
-    /// Timed runs of each reader per size in the scale benchmark (0: skip).
+    /// Timed runs of each reader per size of the modelDescription scale benchmark
+    /// (`cosim info` vs FMPy's `read_model_description`, 10 000 to 400 000
+    /// variables; 0 skips it).
+    #[arg(long, default_value_t = 3)]
     pub scale_rounds: usize,
-    /// Rounds of the single-FMU runs against FMPy (0: skip).
+    /// Rounds of the single-FMU runs (`cosim run MODEL.fmu` against FMPy's
+    /// `simulate_fmu` on Reference FMUs, an input file of a million rows among them;
+    /// 0 skips them).
+    #[arg(long, default_value_t = 3)]
     pub single_rounds: usize,
-    /// Rounds of the Model Exchange runs (0: skip).
+    /// Rounds of the Model Exchange runs (BouncingBall and VanDerPol with CVODE
+    /// against FMPy's CVode, and the closed loop with the plant as Model Exchange;
+    /// 0 skips them).
+    #[arg(long, default_value_t = 3)]
     pub me_rounds: usize,
 }
 

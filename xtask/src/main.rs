@@ -72,38 +72,8 @@ enum Task {
     /// Build release, package the FMUs, and measure: `cosim bench`, the FMPy loop and
     /// the peak memory of `cosim run`; print every ratio in one table.
     Bench {
-        /// Rounds of `cosim bench` and the FMPy loop, alternating; runs are pooled (0
-        /// skips them and the memory figure, for the grid or scale benchmark alone).
-        #[arg(long, default_value_t = 3)]
-        rounds: usize,
-        /// Timed runs of each way per `cosim bench`.
-        #[arg(long, default_value_t = 41)]
-        runs: usize,
-        /// Timed runs per FMPy loop.
-        #[arg(long, default_value_t = 15)]
-        fmpy_runs: usize,
-        /// `cosim run` child processes to measure.
-        #[arg(long, default_value_t = 5)]
-        cosim_runs: usize,
-        /// Rounds of the 100 x 100 region-of-attraction grid, each with 1 and with 2
-        /// threads (0 skips it).
-        #[arg(long, default_value_t = 3)]
-        grid_rounds: usize,
-        /// Timed runs of each reader per size of the modelDescription scale benchmark
-        /// (`cosim info` vs FMPy's `read_model_description`, 10 000 to 400 000
-        /// variables; 0 skips it).
-        #[arg(long, default_value_t = 3)]
-        scale_rounds: usize,
-        /// Rounds of the single-FMU runs (`cosim run MODEL.fmu` against FMPy's
-        /// `simulate_fmu` on Reference FMUs, an input file of a million rows among them;
-        /// 0 skips them).
-        #[arg(long, default_value_t = 3)]
-        single_rounds: usize,
-        /// Rounds of the Model Exchange runs (BouncingBall and VanDerPol with CVODE
-        /// against FMPy's CVode, and the closed loop with the plant as Model Exchange;
-        /// 0 skips them).
-        #[arg(long, default_value_t = 3)]
-        me_rounds: usize,
+        #[command(flatten)]
+        options: bench::Options,
         /// Helper mode, used by the benchmark itself: run COMMAND as a child and print
         /// its peak memory as JSON.
         #[arg(last = true, hide = true, value_name = "COMMAND")]
@@ -187,26 +157,7 @@ fn main() -> ExitCode {
         Task::Test => run_all_tests(),
         Task::Reproduce { args } => package_fmus().and_then(|_| run_report(&args)),
         Task::Bench { measure, .. } if !measure.is_empty() => child::peak_rss_helper(&measure),
-        Task::Bench {
-            rounds,
-            runs,
-            fmpy_runs,
-            cosim_runs,
-            grid_rounds,
-            scale_rounds,
-            single_rounds,
-            me_rounds,
-            ..
-        } => bench::bench(&bench::Options {
-            rounds,
-            runs,
-            fmpy_runs,
-            cosim_runs,
-            grid_rounds,
-            scale_rounds,
-            single_rounds,
-            me_rounds,
-        }),
+        Task::Bench { options, .. } => bench::bench(&options),
         Task::Crosscheck => package_fmus().and_then(|paths| write_crosscheck_files(&paths)),
     };
     match outcome {

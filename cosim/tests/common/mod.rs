@@ -69,6 +69,18 @@ pub fn default_scenario() -> Scenario {
     an_choi::scenario::builtin_in(&workspace_root())
 }
 
+/// The built-in scenario's text (`scenarios/default.toml`) with its paths relative to
+/// the workspace root, where [`scenario`] resolves them, and each `(from, to)` of
+/// `edits` replaced (each must occur).
+pub fn default_toml(edits: &[(&str, &str)]) -> String {
+    let mut text = an_choi::scenario::DEFAULT_TOML.replace("\"../target/", "\"target/");
+    for (from, to) in edits {
+        assert!(text.contains(from), "the built-in scenario has no `{from}`");
+        text = text.replace(from, to);
+    }
+    text
+}
+
 /// A scenario from TOML text, with paths relative to the workspace root.
 pub fn scenario(text: &str) -> Scenario {
     plant();
