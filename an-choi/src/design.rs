@@ -622,23 +622,15 @@ mod tests {
     fn default_design_reproduces_eq29_and_the_eigenvalues() {
         let report = design(&DesignOptions::default()).unwrap();
         let text = report.text();
-        assert!(
-            text.contains("kp = [3.6542, 0.6098, 1.8022, 1.8692]"),
-            "{text}"
-        );
-        assert!(
-            text.contains("kp = [3.6679, 0.6127, 1.8055, 1.8781]"),
-            "{text}"
-        );
-        assert!(
-            text.contains("eig A = 5.5232, 0.0000, -5.7032, -21.8000"),
-            "{text}"
-        );
-        assert!(
-            text.contains("eig A = 5.5241, 0.0000, -5.6991, -21.7593"),
-            "{text}"
-        );
-        assert!(text.contains("Q = diag(1, 0, 1, 0), R = 1"), "{text}");
+        for part in [
+            "kp = [3.6542, 0.6098, 1.8022, 1.8692]",
+            "kp = [3.6679, 0.6127, 1.8055, 1.8781]",
+            "eig A = 5.5232, 0.0000, -5.7032, -21.8000",
+            "eig A = 5.5241, 0.0000, -5.6991, -21.7593",
+            "Q = diag(1, 0, 1, 0), R = 1",
+        ] {
+            assert!(text.contains(part), "{part}: {text}");
+        }
         // The LQR gain stabilizes the model it was designed on.
         assert!(
             report.designs["lqr"]

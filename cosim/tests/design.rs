@@ -10,32 +10,20 @@ fn design_prints_eq29_and_the_eigenvalues_of_eq27() {
     let o = cosim_without_fmus(&["design"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = stdout(&o);
-    // Eq (29), to all four printed decimals, from the rounded eq (27) matrices.
-    assert!(
-        text.contains("ackermann_eq27: Ackermann, poles -2+3j, -2-3j, -10, -10, on the rounded eq (27) matrices\n  kp = [3.6542, 0.6098, 1.8022, 1.8692]"),
-        "{text}"
-    );
-    // Eq (27)'s eigenvalues as printed (0, 5.5232, -5.7032, -21.8), and the unrounded ones.
-    assert!(
-        text.contains("rounded:\n  A = [   0.0000   1.0000   0.0000   0.0000 ]"),
-        "{text}"
-    );
-    assert!(
-        text.contains("eig A = 5.5232, 0.0000, -5.7032, -21.8000"),
-        "{text}"
-    );
-    assert!(
-        text.contains("eig A = 5.5241, 0.0000, -5.6991, -21.7593"),
-        "{text}"
-    );
-    assert!(
-        text.contains("kp = [3.6679, 0.6127, 1.8055, 1.8781]"),
-        "{text}"
-    );
-    assert!(
-        text.contains("lqr: LQR, Q = diag(1, 0, 1, 0), R = 1"),
-        "{text}"
-    );
+    for part in [
+        // Eq (29), to all four printed decimals, from the rounded eq (27) matrices.
+        "ackermann_eq27: Ackermann, poles -2+3j, -2-3j, -10, -10, on the rounded eq (27) \
+         matrices\n  kp = [3.6542, 0.6098, 1.8022, 1.8692]",
+        // Eq (27)'s eigenvalues as printed (0, 5.5232, -5.7032, -21.8), and the
+        // unrounded ones.
+        "rounded:\n  A = [   0.0000   1.0000   0.0000   0.0000 ]",
+        "eig A = 5.5232, 0.0000, -5.7032, -21.8000",
+        "eig A = 5.5241, 0.0000, -5.6991, -21.7593",
+        "kp = [3.6679, 0.6127, 1.8055, 1.8781]",
+        "lqr: LQR, Q = diag(1, 0, 1, 0), R = 1",
+    ] {
+        assert!(text.contains(part), "{part}: {text}");
+    }
 }
 
 #[test]

@@ -18,10 +18,13 @@ struct Table {
 
 impl Table {
     fn read(path: &Path) -> Table {
-        let mut reader = csv::ReaderBuilder::new()
-            .has_headers(true)
-            .from_path(path)
-            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let text =
+            std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        Table::parse(&text)
+    }
+
+    fn parse(text: &str) -> Table {
+        let mut reader = csv::Reader::from_reader(text.as_bytes());
         let header = reader
             .headers()
             .unwrap()
@@ -152,21 +155,11 @@ struct Rows {
 
 impl Rows {
     fn parse(text: &str) -> Rows {
-        let mut reader = csv::Reader::from_reader(text.as_bytes());
-        let header = reader
-            .headers()
-            .unwrap()
-            .iter()
-            .map(str::to_string)
-            .collect();
-        let (mut times, mut cells) = (Vec::new(), Vec::new());
-        for record in reader.records() {
-            let row: Vec<String> = record.unwrap().iter().map(str::to_string).collect();
-            times.push(row[0].parse().unwrap());
-            cells.push(row[1..].to_vec());
-        }
+        let table = Table::parse(text);
+        let times = table.rows.iter().map(|r| r[0].parse().unwrap()).collect();
+        let cells = table.rows.iter().map(|r| r[1..].to_vec()).collect();
         Rows {
-            header,
+            header: table.header,
             times,
             cells,
         }

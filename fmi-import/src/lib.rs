@@ -130,54 +130,38 @@ impl Platform {
     }
 }
 
-/// This build's platform.
-#[cfg(all(target_os = "linux", target_arch = "x86_64"))]
-pub const PLATFORM: Platform = Platform {
-    fmi2: "linux64",
-    fmi3: "x86_64-linux",
-    extension: "so",
-};
-/// This build's platform.
-#[cfg(all(target_os = "linux", target_arch = "aarch64"))]
-pub const PLATFORM: Platform = Platform {
-    fmi2: "linux64",
-    fmi3: "aarch64-linux",
-    extension: "so",
-};
-/// This build's platform.
-#[cfg(all(target_os = "macos", target_arch = "x86_64"))]
-pub const PLATFORM: Platform = Platform {
-    fmi2: "darwin64",
-    fmi3: "x86_64-darwin",
-    extension: "dylib",
-};
-/// This build's platform.
-#[cfg(all(target_os = "macos", target_arch = "aarch64"))]
-pub const PLATFORM: Platform = Platform {
-    fmi2: "darwin64",
-    fmi3: "aarch64-darwin",
-    extension: "dylib",
-};
-/// This build's platform.
-#[cfg(all(target_os = "windows", target_arch = "x86_64"))]
-pub const PLATFORM: Platform = Platform {
-    fmi2: "win64",
-    fmi3: "x86_64-windows",
-    extension: "dll",
-};
-/// This build's platform.
-#[cfg(not(any(
-    all(target_os = "linux", target_arch = "x86_64"),
-    all(target_os = "linux", target_arch = "aarch64"),
-    all(target_os = "macos", target_arch = "x86_64"),
-    all(target_os = "macos", target_arch = "aarch64"),
-    all(target_os = "windows", target_arch = "x86_64")
-)))]
-pub const PLATFORM: Platform = Platform {
-    fmi2: "linux32",
-    fmi3: "x86-linux",
-    extension: "so",
-};
+/// Defines [`PLATFORM`] for each `(target_os, target_arch)` listed, and as the last
+/// line says on any other target.
+macro_rules! platforms {
+    ($(($os:literal, $arch:literal) => $fmi2:literal, $fmi3:literal, $extension:literal;)*
+     else => $other2:literal, $other3:literal, $other_extension:literal;) => {
+        $(
+            /// This build's platform.
+            #[cfg(all(target_os = $os, target_arch = $arch))]
+            pub const PLATFORM: Platform = Platform {
+                fmi2: $fmi2,
+                fmi3: $fmi3,
+                extension: $extension,
+            };
+        )*
+        /// This build's platform.
+        #[cfg(not(any($(all(target_os = $os, target_arch = $arch)),*)))]
+        pub const PLATFORM: Platform = Platform {
+            fmi2: $other2,
+            fmi3: $other3,
+            extension: $other_extension,
+        };
+    };
+}
+
+platforms! {
+    ("linux", "x86_64") => "linux64", "x86_64-linux", "so";
+    ("linux", "aarch64") => "linux64", "aarch64-linux", "so";
+    ("macos", "x86_64") => "darwin64", "x86_64-darwin", "dylib";
+    ("macos", "aarch64") => "darwin64", "aarch64-darwin", "dylib";
+    ("windows", "x86_64") => "win64", "x86_64-windows", "dll";
+    else => "linux32", "x86-linux", "so";
+}
 
 /// An `fmi2Status` (or the `fmi3Status` of the same value: see
 /// [`named_for`](Status::named_for)).

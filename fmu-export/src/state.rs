@@ -84,6 +84,11 @@ impl StateSet {
         StateSet(bits)
     }
 
+    /// The set without `state`.
+    const fn without(self, state: ModelState) -> StateSet {
+        StateSet(self.0 & !(state as u16))
+    }
+
     /// Whether `state` is in the set.
     #[inline]
     pub fn contains(self, state: ModelState) -> bool {
@@ -104,16 +109,8 @@ const ANY_INSTANTIATED: StateSet = StateSet::of(&[
     Terminated,
     Error,
 ]);
-const READABLE: StateSet = StateSet::of(&[
-    InitializationMode,
-    EventMode,
-    ContinuousTimeMode,
-    StepComplete,
-    StepFailed,
-    StepCanceled,
-    Terminated,
-    Error,
-]);
+/// Every state in which values can be read: all but Instantiated.
+const READABLE: StateSet = ANY_INSTANTIATED.without(Instantiated);
 const WRITABLE: StateSet = StateSet::of(&[
     Instantiated,
     InitializationMode,
