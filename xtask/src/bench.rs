@@ -553,42 +553,22 @@ fn print_table(
         "{:<58} {:>10} {:>10} {:>9}  verdict",
         "figure", "medians", "minima", "target"
     );
-    for (label, (median, min)) in [
-        ("FMI / direct (2. / 3.)", ratio(f.fmi, f.direct)),
+    for (label, (median, min), target) in [
+        (
+            "FMI / direct (2. / 3.)",
+            ratio(f.fmi, f.direct),
+            FMI_OVER_DIRECT,
+        ),
         (
             "  the 501 points alone / direct",
             ratio(f.fmi_stepping, f.direct),
+            FMI_OVER_DIRECT,
         ),
         (
             "FMI / direct, back to back",
             ratio(f.fmi_back_to_back, f.direct_back_to_back),
+            FMI_OVER_DIRECT,
         ),
-    ] {
-        println!(
-            "{label:<58} {:>10} {:>10} {:>9}  {}",
-            format!("{median:.2}x"),
-            format!("{min:.2}x"),
-            format!("<= {FMI_OVER_DIRECT:.1}x"),
-            verdict(median <= FMI_OVER_DIRECT)
-        );
-    }
-    for (label, (median, min)) in [
-        (
-            "MCAP adds, loop: 1. vs 2. (JSON; no target)",
-            ratio(f.fmi_mcap, f.fmi),
-        ),
-        (
-            "MCAP adds, whole run: + MCAP file vs none (no target)",
-            ratio(f.whole_run_mcap, f.whole_run),
-        ),
-    ] {
-        println!(
-            "{label:<58} {:>10} {:>10}",
-            format_percent(median - 1.0),
-            format_percent(min - 1.0),
-        );
-    }
-    for (label, (median, min), target) in [
         (
             "logged with protobuf / unlogged (1p. / 2.)",
             ratio(f.fmi_protobuf, f.fmi),
@@ -614,8 +594,24 @@ fn print_table(
             "{label:<58} {:>10} {:>10} {:>9}  {}",
             format!("{median:.2}x"),
             format!("{min:.2}x"),
-            format!("<= {target:.2}x"),
+            format!("<= {target}x"),
             verdict(median <= target)
+        );
+    }
+    for (label, (median, min)) in [
+        (
+            "MCAP adds, loop: 1. vs 2. (JSON; no target)",
+            ratio(f.fmi_mcap, f.fmi),
+        ),
+        (
+            "MCAP adds, whole run: + MCAP file vs none (no target)",
+            ratio(f.whole_run_mcap, f.whole_run),
+        ),
+    ] {
+        println!(
+            "{label:<58} {:>10} {:>10}",
+            format_percent(median - 1.0),
+            format_percent(min - 1.0),
         );
     }
     let (median, min) = ratio(f.fmpy, f.fmi);
