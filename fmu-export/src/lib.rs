@@ -353,6 +353,25 @@ pub fn check_committed_model_description_for<M: FmuModel>(
     ))
 }
 
+/// Defines the test `committed_model_description_is_current` for a model crate: its
+/// committed `modelDescription.xml` (beside its `Cargo.toml`) is what the table of
+/// `$model` generates in `$standard`, with the binary's GUID
+/// ([`check_committed_model_description_for`]).
+#[macro_export]
+macro_rules! committed_model_description_test {
+    ($model:ty, $standard:expr) => {
+        #[test]
+        fn committed_model_description_is_current() {
+            let committed = concat!(env!("CARGO_MANIFEST_DIR"), "/modelDescription.xml");
+            $crate::check_committed_model_description_for::<$model>(
+                $standard,
+                ::std::path::Path::new(committed),
+            )
+            .unwrap_or_else(|e| panic!("{e}"));
+        }
+    };
+}
+
 /// The `main` of a model's file-writer binary: `PROGRAM [--fmi3] DIR` writes the FMI
 /// 2.0 files ([`write_fmu_files`]), or with `--fmi3` the FMI 3.0 ones, into `DIR`, the
 /// FMU packager's staging directory.
