@@ -364,6 +364,12 @@ def test_euler_equals_fmpy_euler(ours, fmpy, case):
         assert want[-1][1] == (9,) and abs(want[-1][0] - 9.0) <= TIME_TOLERANCE, f"FMPy's Stair ends {want[-2:]}"
         got = split_stair_tail(got, where)
     assert_rows_equal(got, want, types, where)
+    largest = max(
+        (abs(float(a) - float(b)) for (_, va), (_, vb) in zip(got, want)
+         for type_, a, b in zip(types, va, vb) if type_ in FLOAT_TYPES),
+        default=0.0,
+    )
+    print(f"{where}: largest difference from FMPy's Euler {largest:.1e}")
     if case.model == "BouncingBall":
         # The bounces are there: two rows at each, v changes sign.
         bounces = [k for k in range(1, len(got)) if got[k][0] == got[k - 1][0]]
@@ -418,6 +424,7 @@ def test_the_first_bounce_is_at_the_analytic_time(tmp_path, fmi):
     # It is the bounce: the ball on the floor, falling before and rising after.
     assert abs(run.columns["h"][k - 1]) < 1e-6 and run.columns["v"][k - 1] < 0 < run.columns["v"][k]
     error = abs(run.times[k] - expected)
+    print(f"FMI {fmi} BouncingBall, CVODE rtol 1e-8: first bounce {error:.1e} s from the analytic time")
     assert error <= 1e-6, (
         f"FMI {fmi} BouncingBall bounces at {run.times[k]!r} s, analytic {expected!r} s (error {error:.3e} s)"
     )
@@ -449,6 +456,7 @@ def test_the_plant_as_model_exchange_matches_scipy(tmp_path):
     y = ref.simulate_open_loop([0.1, 0.0, 0.0, 0.0], 0.0, t)
     theta_error = np.max(np.abs(np.array(run.columns["theta"]) - y[0]))
     z_error = np.max(np.abs(np.array(run.columns["z"]) - y[2]))
+    print(f"plant as Model Exchange, CVODE rtol 1e-10, against SciPy: theta {theta_error:.1e} rad, z {z_error:.1e} m")
     assert theta_error <= 1e-7, f"theta: max error {theta_error:.3e} rad against SciPy"
     assert z_error <= 1e-7, f"z: max error {z_error:.3e} m against SciPy"
     # Not a trajectory that stays put: released from 0.1 rad, the pendulum falls over.
@@ -513,6 +521,7 @@ def test_the_closed_loop_with_the_plant_as_model_exchange(tmp_path):
     t_me, theta_me = theta_of(tmp_path / "me.csv")
     assert len(t_cs) == len(t_me) == 501 and t_cs == t_me
     difference = np.max(np.abs(np.array(theta_me) - np.array(theta_cs)))
+    print(f"closed loop, plant as Model Exchange (CVODE rtol 1e-10) against Co-Simulation: theta {difference:.1e} rad")
     assert difference <= 1e-6, f"theta: Model Exchange plant against Co-Simulation plant, max difference {difference:.3e} rad"
     # The controller brings the pendulum up from 1 rad: the loop is doing something.
     assert theta_cs[0] == 1.0 and abs(theta_cs[-1]) < 0.01
