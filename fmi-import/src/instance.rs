@@ -356,13 +356,20 @@ impl Instance {
         f: impl FnOnce(&dyn Standard, Handle) -> i32,
     ) -> Result<(), Error> {
         if self.interface != interface {
-            return Err(self.refused(
-                call,
-                Status::Error,
-                format!("the instance was created for {}", self.interface.name()),
-            ));
+            return Err(self.refused_for_interface(call));
         }
         self.call(call, f)
+    }
+
+    /// The error for a call of the interface this instance was not created for.
+    #[cold]
+    #[inline(never)]
+    fn refused_for_interface(&self, call: &'static str) -> Error {
+        self.refused(
+            call,
+            Status::Error,
+            format!("the instance was created for {}", self.interface.name()),
+        )
     }
 
     /// [`call`](Self::call) of a function of [`Uniform`].
@@ -452,19 +459,28 @@ impl Instance {
     /// (`noSetFMUStatePriorToCurrentPoint = true`). A step after which the FMU asks to
     /// end the run is [`StepResult::Ended`]; any other discarded step, error or fatal
     /// is the error (a discarded step's message names the last successful time).
-    #[inline]
+    #[inline(always)]
     pub fn do_step(&mut self, time: f64, step: f64) -> Result<StepResult, Error> {
-        let mut flags = StepFlags::default();
-        let before = self.sink.received();
+        // `call_for` written out: the count of messages before the call serves both
+        // the status check and the message of a step that ends the run.
         let call = self.names().do_step;
-        let result = self.call_for(Interface::CoSimulation, call, |s, c| {
-            // SAFETY: a live instance.
-            unsafe { s.do_step(c, time, step, &mut flags) }
-        });
-        if result.is_ok() && !flags.terminate {
+        if self.interface != Interface::CoSimulation {
+            return Err(self.refused_for_interface(call));
+        }
+        self.guard(call)?;
+        let before = self.sink.received();
+        let mut flags = StepFlags::default();
+        // SAFETY: a live instance.
+        let raw = unsafe {
+            self.library
+                .standard()
+                .do_step(self.handle(), time, step, &mut flags)
+        };
+        if raw == 0 && !flags.terminate {
             // Every step but the last: nothing to look at.
             return Ok(StepResult::Completed);
         }
+        let result = self.check(call, raw, before);
         self.step_outcome(result, before, flags)
     }
 

@@ -271,32 +271,34 @@ impl Simulation {
     /// Step 3: `fmi2DoStep(t_k, step)` on every instance; then `k += 1`. Returns
     /// whether another point follows: not when an instance ended the run at `t_k`
     /// itself.
+    #[inline(always)]
     fn step(&mut self) -> Result<bool> {
         let t_k = self.time_ns();
+        let next_grid = self.plan.grid.time_ns(self.k + 1);
+        if !self.me.is_empty() || self.plan.cut_at_events {
+            return self.step_with_events(t_k, next_grid);
+        }
+        // Co-Simulation instances only, on the grid: the per-point path.
+        self.do_steps(t_k, next_grid)?;
+        self.k += 1;
+        self.off_grid_ns = None;
+        Ok(self.after_step(t_k, next_grid))
+    }
+
+    /// [`step`](Self::step) with Model Exchange instances or input events to cut the
+    /// step at.
+    #[inline(never)]
+    fn step_with_events(&mut self, t_k: i64, next_grid: i64) -> Result<bool> {
         if self.me.iter().flatten().any(MeState::has_pending) {
             return self.handle_pending_events(t_k);
         }
-        let next_grid = self.plan.grid.time_ns(self.k + 1);
         let (mut end, input_event) = if self.plan.cut_at_events {
             self.next_input_event(t_k, next_grid)?
         } else {
             (next_grid, false)
         };
-        let t = to_seconds(t_k);
-        let h = to_seconds(end - t_k);
         if self.me.is_empty() {
-            for (i, instance) in self.instances.iter_mut().enumerate() {
-                if let StepResult::Ended {
-                    signal,
-                    last_successful_time,
-                    message,
-                } = instance.do_step(t, h)?
-                {
-                    let ended = ended_by_fmu(signal, last_successful_time, message, i, t_k, end);
-                    // The first instance to end the run is the one named.
-                    self.ended.get_or_insert(ended);
-                }
-            }
+            self.do_steps(t_k, end)?;
         } else {
             let event_end = end;
             end = self.step_mixed(t_k, end)?;
@@ -313,18 +315,44 @@ impl Simulation {
             self.cuts += 1;
             self.off_grid_ns = Some(end);
         }
+        Ok(self.after_step(t_k, end))
+    }
+
+    /// `DoStep` from `t_k` to `end` on every instance (all Co-Simulation).
+    #[inline(always)]
+    fn do_steps(&mut self, t_k: i64, end: i64) -> Result<()> {
+        let (t, h) = (to_seconds(t_k), to_seconds(end - t_k));
+        for (i, instance) in self.instances.iter_mut().enumerate() {
+            if let StepResult::Ended {
+                signal,
+                last_successful_time,
+                message,
+            } = instance.do_step(t, h)?
+            {
+                let ended = ended_by_fmu(signal, last_successful_time, message, i, t_k, end);
+                // The first instance to end the run is the one named.
+                self.ended.get_or_insert(ended);
+            }
+        }
+        Ok(())
+    }
+
+    /// After a step from `t_k` to `end`: whether another point follows, not when an
+    /// instance ended the run at `t_k` itself.
+    #[inline]
+    fn after_step(&mut self, t_k: i64, end: i64) -> bool {
         let Some(ended) = &mut self.ended else {
-            return Ok(true);
+            return true;
         };
         if ended.time_ns <= t_k {
             // Nothing was done since the point already recorded.
             ended.point_pending = false;
-            return Ok(false);
+            return false;
         }
         if ended.time_ns != end {
             self.off_grid_ns = Some(ended.time_ns);
         }
-        Ok(true)
+        true
     }
 
     /// The step from `t_k` to `end` of a run with Model Exchange instances: those step
