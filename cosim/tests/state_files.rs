@@ -422,6 +422,32 @@ fn fmus_without_state_support_are_refused() {
         err.contains("which resuming from a saved state needs"),
         "{err}"
     );
+
+    // FMI 3.0 spells the capabilities `FMUState`, and the message does too.
+    let copy3 = dir.path().join("NoState3.fmu");
+    with_model_description(&fmu("fmi3/InvertedPendulum"), &copy3, |xml| {
+        xml.replace(
+            "canGetAndSetFMUState=\"true\" canSerializeFMUState=\"true\"",
+            "canGetAndSetFMUState=\"false\"",
+        )
+    });
+    let err = one_line_error(&cosim(&[
+        "run",
+        arg(&copy3),
+        "--no-mcap",
+        "--save-state",
+        arg(&state),
+        "--at",
+        "1",
+    ]));
+    assert!(
+        err.contains(
+            "does not declare canGetAndSetFMUState or canSerializeFMUState, which saving \
+             the state needs"
+        ),
+        "{err}"
+    );
+    assert!(!state.exists(), "no state file is written");
 }
 
 /// The built-in scenario (its paths relative to the workspace root, where

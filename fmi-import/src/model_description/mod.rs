@@ -274,6 +274,21 @@ impl ModelDescription {
         self.fmi_version.starts_with('3')
     }
 
+    /// The names of the two FMU-state capability attributes in this description's
+    /// standard (`canGetAndSetFMUstate` and `canSerializeFMUstate`; FMI 3.0 spells
+    /// `State`), for messages.
+    pub fn state_capability_attributes(&self) -> [&'static str; 2] {
+        let names = if self.is_fmi3() {
+            &crate::standard::FMI3_NAMES
+        } else {
+            &crate::standard::FMI2_NAMES
+        };
+        [
+            names.can_get_and_set_fmu_state,
+            names.can_serialize_fmu_state,
+        ]
+    }
+
     /// The number of elements of the array variable `index` (its [`shape`](Self::shape)
     /// multiplied out), refused above [`MAX_ARRAY_ELEMENTS`] with a message naming the
     /// variable, its sizes and the limit: a size from a file or an argument never

@@ -31,6 +31,9 @@ names! {
     all_types: bool = false, true;
     /// For the refusal after one.
     fatal: &'static str = "fmi2Fatal", "fmi3Fatal";
+    /// The capability attributes of FMU state, for messages.
+    can_get_and_set_fmu_state: &'static str = "canGetAndSetFMUstate", "canGetAndSetFMUState";
+    can_serialize_fmu_state: &'static str = "canSerializeFMUstate", "canSerializeFMUState";
     /// What the instance is created with, for a NUL in it.
     token: &'static str = "GUID", "token";
     instantiate_co_simulation: &'static str = "fmi2Instantiate", "fmi3InstantiateCoSimulation";

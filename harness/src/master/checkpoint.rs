@@ -50,12 +50,11 @@ impl Checkpoint {
 
 impl Simulation {
     /// Refuses FMUs that do not declare `canGetAndSetFMUstate` and
-    /// `canSerializeFMUstate` (in `<CoSimulation>`), naming the first one and the
-    /// missing capability.
+    /// `canSerializeFMUstate` (in the element of the interface each runs through),
+    /// naming the first one and the missing capability.
     pub fn check_state_support(&self, what: &str) -> Result<()> {
         for slave in &self.plan.slaves {
             let md = slave.fmu.model_description();
-            let fmi3 = md.is_fmi3();
             let (get_set, serialize) = match slave.interface {
                 crate::import::Interface::CoSimulation => md
                     .co_simulation
@@ -67,17 +66,10 @@ impl Simulation {
                     .map(|me| (me.can_get_and_set_fmu_state, me.can_serialize_fmu_state)),
             }
             .unwrap_or((false, false));
+            let [get_set_name, serialize_name] = md.state_capability_attributes();
             let missing: Vec<&str> = [
-                (!get_set).then_some(if fmi3 {
-                    "canGetAndSetFMUState"
-                } else {
-                    "canGetAndSetFMUstate"
-                }),
-                (!serialize).then_some(if fmi3 {
-                    "canSerializeFMUState"
-                } else {
-                    "canSerializeFMUstate"
-                }),
+                (!get_set).then_some(get_set_name),
+                (!serialize).then_some(serialize_name),
             ]
             .into_iter()
             .flatten()
