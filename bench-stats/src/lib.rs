@@ -62,6 +62,39 @@ pub fn median(sorted: &[f64]) -> f64 {
     }
 }
 
+/// A target a ratio is held to.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Target {
+    /// At most this.
+    AtMost(f64),
+    /// At least this.
+    AtLeast(f64),
+}
+
+/// One figure of a benchmark table: `label`, the ratio of `over`'s median to
+/// `under`'s and of their minima (`decimals` decimals), and where there is a
+/// `target`, it and whether the ratio of the medians meets it.
+pub fn ratio_line(
+    label: &str,
+    over: Timing,
+    under: Timing,
+    decimals: usize,
+    target: Option<Target>,
+) -> String {
+    let median = over.median_s / under.median_s;
+    let line = format!(
+        "{label:<58} {:>10} {:>10}",
+        format!("{median:.decimals$}x"),
+        format!("{:.decimals$}x", over.min_s / under.min_s),
+    );
+    let (bound, pass) = match target {
+        None => return line,
+        Some(Target::AtMost(limit)) => (format!("<= {limit}x"), median <= limit),
+        Some(Target::AtLeast(limit)) => (format!(">= {limit}x"), median >= limit),
+    };
+    format!("{line} {bound:>9}  {}", verdict(pass))
+}
+
 /// `PASS` or `FAIL`.
 pub fn verdict(pass: bool) -> &'static str {
     if pass { "PASS" } else { "FAIL" }
@@ -82,4 +115,40 @@ pub fn format_duration(seconds: f64) -> String {
 /// A fraction as `+12.3%`.
 pub fn format_percent(fraction: f64) -> String {
     format!("{:+.1}%", fraction * 100.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn timing(median_s: f64, min_s: f64) -> Timing {
+        Timing {
+            median_s,
+            min_s,
+            runs: 3,
+        }
+    }
+
+    #[test]
+    fn a_ratio_line_has_both_ratios_and_the_verdict_of_the_medians() {
+        let (over, under) = (timing(3.0, 1.0), timing(2.0, 1.0));
+        let line = ratio_line("a / b", over, under, 2, Some(Target::AtMost(1.3)));
+        assert_eq!(
+            line,
+            format!(
+                "{:<58} {:>10} {:>10} {:>9}  FAIL",
+                "a / b", "1.50x", "1.00x", "<= 1.3x"
+            )
+        );
+        let line = ratio_line("a / b", over, under, 1, Some(Target::AtLeast(1.5)));
+        assert!(
+            line.ends_with("  1.5x       1.0x   >= 1.5x  PASS"),
+            "{line:?}"
+        );
+        let line = ratio_line("a / b", over, under, 2, None);
+        assert_eq!(
+            line,
+            format!("{:<58} {:>10} {:>10}", "a / b", "1.50x", "1.00x")
+        );
+    }
 }

@@ -28,7 +28,7 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Instant;
 
-use bench_stats::{Timing, format_duration, format_percent, median, verdict};
+use bench_stats::{Target, Timing, format_duration, format_percent, median, ratio_line, verdict};
 use serde_json::Value;
 
 use super::child::{ChildRun, json_output, measure_child};
@@ -553,50 +553,47 @@ fn print_table(
         "{:<58} {:>10} {:>10} {:>9}  verdict",
         "figure", "medians", "minima", "target"
     );
-    for (label, (median, min), target) in [
-        (
-            "FMI / direct (2. / 3.)",
-            ratio(f.fmi, f.direct),
-            FMI_OVER_DIRECT,
-        ),
+    for (label, over, under, target) in [
+        ("FMI / direct (2. / 3.)", f.fmi, f.direct, FMI_OVER_DIRECT),
         (
             "  the 501 points alone / direct",
-            ratio(f.fmi_stepping, f.direct),
+            f.fmi_stepping,
+            f.direct,
             FMI_OVER_DIRECT,
         ),
         (
             "FMI / direct, back to back",
-            ratio(f.fmi_back_to_back, f.direct_back_to_back),
+            f.fmi_back_to_back,
+            f.direct_back_to_back,
             FMI_OVER_DIRECT,
         ),
         (
             "logged with protobuf / unlogged (1p. / 2.)",
-            ratio(f.fmi_protobuf, f.fmi),
+            f.fmi_protobuf,
+            f.fmi,
             PROTOBUF_OVER_FMI,
         ),
         (
             "MCAP observer / bare mcap loop, JSON",
-            ratio(f.observer_json, f.bare_mcap_json),
+            f.observer_json,
+            f.bare_mcap_json,
             OBSERVER_OVER_BARE_MCAP,
         ),
         (
             "MCAP observer / bare mcap loop, protobuf",
-            ratio(f.observer_protobuf, f.bare_mcap_protobuf),
+            f.observer_protobuf,
+            f.bare_mcap_protobuf,
             OBSERVER_OVER_BARE_MCAP,
         ),
         (
             "FMI 3.0 builds / FMI 2.0 builds (2'. / 2.)",
-            ratio(f.fmi3, f.fmi),
+            f.fmi3,
+            f.fmi,
             FMI3_OVER_FMI2,
         ),
     ] {
-        println!(
-            "{label:<58} {:>10} {:>10} {:>9}  {}",
-            format!("{median:.2}x"),
-            format!("{min:.2}x"),
-            format!("<= {target}x"),
-            verdict(median <= target)
-        );
+        let target = Some(Target::AtMost(target));
+        println!("{}", ratio_line(label, over, under, 2, target));
     }
     for (label, (median, min)) in [
         (
@@ -614,14 +611,10 @@ fn print_table(
             format_percent(min - 1.0),
         );
     }
-    let (median, min) = ratio(f.fmpy, f.fmi);
+    let target = Some(Target::AtLeast(FMPY_OVER_FMI));
     println!(
-        "{:<58} {:>10} {:>10} {:>9}  {}",
-        "FMPy / FMI (4. / 2.)",
-        format!("{median:.1}x"),
-        format!("{min:.1}x"),
-        format!(">= {FMPY_OVER_FMI:.0}x"),
-        verdict(median >= FMPY_OVER_FMI)
+        "{}",
+        ratio_line("FMPy / FMI (4. / 2.)", f.fmpy, f.fmi, 1, target)
     );
     let peak = children.iter().map(|c| c.max_rss_bytes).max().unwrap_or(0);
     // Megabytes of 10^6 bytes: the stricter reading of "30 MB".

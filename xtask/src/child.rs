@@ -238,40 +238,14 @@ pub(crate) fn print_timings(cases: &[Case]) {
     }
 }
 
-/// A target a ratio is held to: at most or at least `value`.
-pub(crate) enum Target {
-    AtMost(f64),
-    AtLeast(f64),
-}
-
-/// Prints one figure: `label`, the ratio of `over`'s median to `under`'s and of their
-/// minima (with `decimals` decimals), and where there is a `target`, it and whether
-/// the medians meet it.
+/// Prints [`bench_stats::ratio_line`] of the timings of two cases.
 pub(crate) fn print_ratio(
     label: &str,
     over: &Case,
     under: &Case,
     decimals: usize,
-    target: Option<Target>,
+    target: Option<bench_stats::Target>,
 ) {
-    let (o, u) = (over.timing(), under.timing());
-    let median = o.median_s / u.median_s;
-    let line = format!(
-        "{label:<58} {:>10} {:>10}",
-        format!("{median:.decimals$}x"),
-        format!("{:.decimals$}x", o.min_s / u.min_s),
-    );
-    match target {
-        None => println!("{line}"),
-        Some(Target::AtMost(limit)) => println!(
-            "{line} {:>11}  {}",
-            format!("<= {limit}x"),
-            bench_stats::verdict(median <= limit)
-        ),
-        Some(Target::AtLeast(limit)) => println!(
-            "{line} {:>11}  {}",
-            format!(">= {limit}x"),
-            bench_stats::verdict(median >= limit)
-        ),
-    }
+    let line = bench_stats::ratio_line(label, over.timing(), under.timing(), decimals, target);
+    println!("{line}");
 }

@@ -21,7 +21,9 @@ use std::path::Path;
 use std::process::Command;
 
 use super::Result;
-use super::child::{Case, Target, os, print_ratio, print_timings, run_rounds};
+use bench_stats::Target;
+
+use super::child::{Case, os, print_ratio, print_timings, run_rounds};
 
 /// FMPy's time over cosim's, at least.
 const FMPY_OVER_COSIM: f64 = 10.0;
@@ -178,7 +180,7 @@ fn print_table(cases: &[Case], rounds: usize, (steps, rhs): (u64, u64)) {
     println!();
     println!("Model Exchange runs, whole processes from spawn to exit, {rounds} rounds");
     println!(
-        "{:<58} {:>10} {:>10} {:>11}  verdict",
+        "{:<58} {:>10} {:>10} {:>9}  verdict",
         "", "medians", "minima", "target"
     );
     print_timings(cases);

@@ -29,7 +29,9 @@ use std::path::Path;
 use bench_stats::verdict;
 
 use super::Result;
-use super::child::{Case, Target, os, print_ratio, print_timings, run_rounds};
+use bench_stats::Target;
+
+use super::child::{Case, os, print_ratio, print_timings, run_rounds};
 
 /// The input file's handling over the same run with constant inputs.
 const INPUT_OVER_CONSTANT: f64 = 1.3;
@@ -148,7 +150,7 @@ fn print_table(cases: &[Case], rounds: usize) {
         ROWS_LONG + 1
     );
     println!(
-        "{:<58} {:>10} {:>10} {:>11}  verdict",
+        "{:<58} {:>10} {:>10} {:>9}  verdict",
         "", "medians", "minima", "target"
     );
     print_timings(cases);
@@ -163,7 +165,7 @@ fn print_table(cases: &[Case], rounds: usize) {
     print_ratio("FMPy / cosim, the same file", fmpy, long, 1, None);
     let growth = long.peak_mb() - short.peak_mb();
     println!(
-        "{:<58} {:>10} {:>10} {:>11}  {}",
+        "{:<58} {:>10} {:>10} {:>9}  {}",
         "peak RSS: 1 000 rows, 1 000 000 rows (MB)",
         format!("{:.1}", short.peak_mb()),
         format!("{:.1}", long.peak_mb()),
