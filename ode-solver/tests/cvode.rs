@@ -219,11 +219,7 @@ fn a_system_without_states_still_has_its_indicators_watched() {
 }
 
 fn run(fault: Fault, from: f64) -> SolveError<ModelError> {
-    let mut solver = cvode(2, 1, 1e-6);
-    solver.reset(0.0, &[1.0, 1.0]).unwrap();
-    solver
-        .integrate_to(&mut Faulty { fault, from }, 10.0)
-        .expect_err("the fault must stop the run")
+    common::run_faulty(&mut cvode(2, 1, 1e-6), fault, from)
 }
 
 #[test]

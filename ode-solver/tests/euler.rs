@@ -191,11 +191,7 @@ fn rising_crossings_are_reported() {
 }
 
 fn run(fault: Fault, from: f64) -> SolveError<ModelError> {
-    let mut euler = Euler::new(2, 1, 0.1).unwrap();
-    euler.reset(0.0, &[1.0, 1.0]).unwrap();
-    euler
-        .integrate_to(&mut Faulty { fault, from }, 10.0)
-        .expect_err("the fault must stop the run")
+    common::run_faulty(&mut Euler::new(2, 1, 0.1).unwrap(), fault, from)
 }
 
 #[test]

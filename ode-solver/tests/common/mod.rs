@@ -3,7 +3,7 @@
 
 use std::fmt;
 
-use ode_solver::{Callback, OdeSystem, SolveError};
+use ode_solver::{Callback, Integrate, OdeSystem, SolveError};
 
 /// The error the test systems return.
 #[derive(Debug, Clone, PartialEq)]
@@ -220,6 +220,19 @@ impl OdeSystem for Clock {
 /// The first bounce of a ball dropped from `h0`: `sqrt(2 h0 / g)`.
 pub fn fall_time(h0: f64) -> f64 {
     (2.0 * h0 / G).sqrt()
+}
+
+/// What `solver` reports integrating a [`Faulty`] system with `fault` from time `from`,
+/// started at t = 0 with both states 1, up to t = 10.
+pub fn run_faulty(
+    solver: &mut impl Integrate<Faulty>,
+    fault: Fault,
+    from: f64,
+) -> SolveError<ModelError> {
+    solver.reset(0.0, &[1.0, 1.0]).unwrap();
+    solver
+        .integrate_to(&mut Faulty { fault, from }, 10.0)
+        .expect_err("the fault must stop the run")
 }
 
 /// The faults that every solver reports alike, through `run` (a solver integrating a
