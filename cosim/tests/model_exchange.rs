@@ -494,15 +494,18 @@ fn an_interface_the_fmu_lacks_or_solver_options_for_co_simulation_are_refused() 
 /// The default scenario's text with absolute paths and `plant` and `controller` lines
 /// added to their tables.
 fn pendulum_scenario(plant: &str, controller: &str) -> String {
-    an_choi::scenario::DEFAULT_TOML
-        .replace(
-            "path = \"../target/fmu/InvertedPendulum.fmu\"",
+    let plant_path = "path = \"target/fmu/InvertedPendulum.fmu\"";
+    let controller_path = "path = \"target/fmu/NonlinearController.fmu\"";
+    default_toml(&[
+        (
+            plant_path,
             &format!("path = {:?}\n{plant}", arg(&common::plant())),
-        )
-        .replace(
-            "path = \"../target/fmu/NonlinearController.fmu\"",
+        ),
+        (
+            controller_path,
             &format!("path = {:?}\n{controller}", arg(&common::controller())),
-        )
+        ),
+    ])
 }
 
 #[test]

@@ -389,12 +389,13 @@ fn fmus_without_state_support_are_refused() {
         )
     });
     // Absolute paths, so that the text also serves as a saved scenario.
-    let scenario_text = an_choi::scenario::DEFAULT_TOML
-        .replace("../target/fmu/InvertedPendulum.fmu", copy.to_str().unwrap())
-        .replace(
-            "../target/fmu/NonlinearController.fmu",
+    let scenario_text = default_toml(&[
+        ("target/fmu/InvertedPendulum.fmu", copy.to_str().unwrap()),
+        (
+            "target/fmu/NonlinearController.fmu",
             controller().to_str().unwrap(),
-        );
+        ),
+    ]);
     let scenario_path = dir.path().join("no-state.toml");
     std::fs::write(&scenario_path, &scenario_text).unwrap();
     let out = dir.path().join("out.mcap");
@@ -450,14 +451,10 @@ fn fmus_without_state_support_are_refused() {
     assert!(!state.exists(), "no state file is written");
 }
 
-/// The built-in scenario (its paths relative to the workspace root, where
-/// [`scenario`] resolves them) with `lines` added to the plant's table.
+/// The built-in scenario with `lines` added to the plant's table.
 fn with_plant(lines: &str) -> Scenario {
-    let builtin = an_choi::scenario::DEFAULT_TOML.replace("\"../target/", "\"target/");
     let path = "path = \"target/fmu/InvertedPendulum.fmu\"";
-    let text = builtin.replace(path, &format!("{path}\n{lines}"));
-    assert_ne!(text, builtin);
-    scenario(&text)
+    scenario(&default_toml(&[(path, &format!("{path}\n{lines}"))]))
 }
 
 #[test]
